@@ -1,0 +1,12 @@
+# The single `mocap` binary: parsing, validation and wiring of the libraries.
+add_executable(mocap
+  commands.cc
+  main.cc
+  model_commands.cc
+)
+target_link_libraries(mocap PRIVATE mocap_tracking mocap_capture mocap_model mocap_core
+                      mocap_warnings CLI11::CLI11)
+target_compile_definitions(mocap PRIVATE
+  MOCAP_VERSION="${PROJECT_VERSION}"
+  MOCAP_DEFAULT_DATA_DIR="${MOCAP_DATA_DIR}"
+  MOCAP_DEFAULT_CONFIG_DIR="${MOCAP_CONFIG_DIR}")

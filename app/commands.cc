@@ -1,0 +1,29 @@
+#include <cstdlib>
+
+#include "app/command.h"
+#include "app/model_commands.h"
+
+namespace mocap::app {
+
+const std::vector<Command>& Commands() {
+  static const std::vector<Command> commands = {
+      {"demo", "Run the main job on the shipped default data", DefineDemo},
+      {"synth-model", "Write a procedural body model (for tests and trials)", DefineSynthModel},
+      {"model-info", "Check a body model file and print what it holds", DefineModelInfo},
+      {"pose-mesh", "Write the mesh of a model in a pose read from a frame JSON file",
+       DefinePoseMesh},
+  };
+  return commands;
+}
+
+std::string DataDir() {
+  const char* path = std::getenv("MOCAP_DATA_DIR");
+  return path != nullptr ? path : MOCAP_DEFAULT_DATA_DIR;
+}
+
+std::string ConfigDir() {
+  const char* path = std::getenv("MOCAP_CONFIG_DIR");
+  return path != nullptr ? path : MOCAP_DEFAULT_CONFIG_DIR;
+}
+
+}  // namespace mocap::app

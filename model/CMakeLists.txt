@@ -1,0 +1,14 @@
+# mocap_model: the body model (skeleton, anthropometrics, shape, skinning), kinematics and
+# skinning templated on the scalar, rigs, the model file, mesh I/O.
+add_library(mocap_model
+  body_model.cc
+  body_state.cc
+  mesh_io.cc
+  model_io.cc
+  pose_io.cc
+  rig.cc
+  synthetic_body.cc
+)
+target_link_libraries(mocap_model
+  PUBLIC mocap_core
+  PRIVATE mocap_warnings OpenMeshCore)

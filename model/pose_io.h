@@ -1,0 +1,37 @@
+// A body's pose and shape as JSON, in the per-frame layout of DESIGN.md ("Tracker output"):
+// joints (world positions of the bone heads), bone_lengths, shape, root, joint_rotations.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "model/body_model.h"
+#include "model/pose.h"
+
+namespace mocap {
+
+// One frame's body state, as written to <out>/poses/<frame>.json.
+struct FramePose {
+  int frame = 0;
+  double time_s = 0;
+  BodyShape shape;
+  Pose pose;
+};
+
+// The frame as JSON text (joints computed by forward kinematics).
+std::string FramePoseToJson(const BodyModel& model, const FramePose& frame_pose);
+
+// Writes the frame atomically.
+void WriteFramePose(const BodyModel& model, const FramePose& frame_pose,
+                    const std::filesystem::path& path);
+
+// Reads a frame written by WriteFramePose (or the tracker). Bones the file does not name keep
+// the rest rotation and the mean length; a bone name the model does not have, a wrong number of
+// shape scores or a malformed value is an InputError naming the file and key. Other keys
+// ("fit", "contacts", ...) are accepted and ignored: they belong to the tracker.
+FramePose ReadFramePose(const BodyModel& model, const std::filesystem::path& path);
+
+// World positions of every bone's head (3 x B) for a shape and pose.
+Eigen::Matrix3Xd JointPositions(const BodyModel& model, const BodyShape& shape, const Pose& pose);
+
+}  // namespace mocap

@@ -1,0 +1,30 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# mocap_add_test(<module> <name> LIBS ...): builds tests/<module>/<name>.cc and registers its
+# cases as <module>/<name>.<case>, so `ctest -R core/` runs one module.
+function(mocap_add_test module name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  set(target ${module}_${name})
+  add_executable(${target} ${module}/${name}.cc)
+  target_link_libraries(${target} PRIVATE ${ARG_LIBS} mocap_warnings GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${target} PRIVATE
+    MOCAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MOCAP_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${target} TEST_PREFIX "${module}/${name}." DISCOVERY_TIMEOUT 60)
+endfunction()
+
+mocap_add_test(core rotation_test LIBS mocap_core)
+mocap_add_test(core camera_test LIBS mocap_core opencv_core opencv_calib3d)
+mocap_add_test(core calibration_test LIBS mocap_core)
+mocap_add_test(core kinematic_tree_test LIBS mocap_core)
+mocap_add_test(core config_test LIBS mocap_core nlohmann_json::nlohmann_json)
+mocap_add_test(core file_util_test LIBS mocap_core)
+
+mocap_add_test(model skinning_test LIBS mocap_model)
+mocap_add_test(model synthetic_body_test LIBS mocap_model)
+mocap_add_test(model model_io_test LIBS mocap_model)
+mocap_add_test(model mesh_io_test LIBS mocap_model)
+mocap_add_test(model rig_test LIBS mocap_model)
+mocap_add_test(model pose_io_test LIBS mocap_model)
+mocap_add_test(model configs_test LIBS mocap_model)

@@ -1,0 +1,83 @@
+#include "model/rig.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/file_util.h"
+#include "tests/model/test_models.h"
+
+namespace mocap {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+const fs::path kCmuRig = fs::path(MOCAP_SOURCE_DIR) / "configs" / "rigs" / "cmu_mb.json";
+
+TEST(RigTest, CmuRigResolvesAgainstTheHumanoid) {
+  const BodyModel& model = testing::SmallBody();
+  const Rig rig(model, ReadRigConfig(kCmuRig));
+  // 6 root + hinges (2 elbows, 2 knees, 2 toes) + ball joints of the 31 bones less the root,
+  // 2 hip-joint offsets, 6 finger bones and the 6 hinges.
+  EXPECT_EQ(rig.NumParameters(), 6 + 6 * 1 + (31 - 1 - 2 - 6 - 6) * 3);
+  const int knee = *model.Tree().Find("LeftLeg");
+  EXPECT_EQ(rig.Joint(knee).type, JointType::kHinge);
+  Eigen::VectorXd lower, upper;
+  rig.Bounds(&lower, &upper);
+  EXPECT_NEAR(lower[rig.ParameterOffset(knee)], -160 * M_PI / 180, 1e-12);
+  EXPECT_NEAR(upper[rig.ParameterOffset(knee)], 5 * M_PI / 180, 1e-12);
+  EXPECT_EQ(rig.ParameterOffset(*model.Tree().Find("LThumb")), -1);
+}
+
+TEST(RigTest, ParametersAndPosesConvertBothWays) {
+  const BodyModel& model = testing::SmallBody();
+  const Rig rig(model, ReadRigConfig(kCmuRig));
+  Eigen::VectorXd lower, upper;
+  rig.Bounds(&lower, &upper);
+  // Parameters inside the limits survive ToPose then FromPose exactly.
+  std::mt19937 random(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Eigen::VectorXd parameters(rig.NumParameters());
+  for (int i = 0; i < rig.NumParameters(); ++i) {
+    parameters[i] = std::isfinite(lower[i]) ? lower[i] + unit(random) * (upper[i] - lower[i]) : unit(random);
+  }
+  const Pose pose = rig.ToPose(parameters);
+  EXPECT_LT((rig.FromPose(pose) - parameters).cwiseAbs().maxCoeff(), 1e-15);
+  const int knee = *model.Tree().Find("LeftLeg");
+  EXPECT_EQ(pose.bone_rotations_rad(1, knee), 0.0);  // hinge about x only
+  EXPECT_EQ(pose.bone_rotations_rad.col(*model.Tree().Find("LThumb")).norm(), 0.0);
+  // A pose beyond the limits is clamped into them.
+  Pose bent = pose;
+  bent.bone_rotations_rad(0, knee) = -3.0;
+  EXPECT_NEAR(rig.FromPose(bent)[rig.ParameterOffset(knee)], -160 * M_PI / 180, 1e-12);
+}
+
+std::string ConfigError(const std::string& text) {
+  const fs::path path = fs::path(::testing::TempDir()) / "mocap_bad_rig.json";
+  WriteFileAtomically(path, text);
+  try {
+    const RigConfig config = ReadRigConfig(path);
+    Rig rig(testing::SmallBody(), config);
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(RigTest, BadConfigsNameFileAndKey) {
+  EXPECT_THAT(ConfigError(R"({"bones": {"Tail": {"type": "ball"}}})"),
+              HasSubstr("mocap_bad_rig.json: bones: 'Tail' is not a bone"));
+  EXPECT_THAT(ConfigError(R"({"bones": {"LeftLeg": {"type": "hinj"}}})"),
+              HasSubstr("bones: LeftLeg: type: unknown value \"hinj\""));
+  EXPECT_THAT(ConfigError(R"({"bones": {"LeftLeg": {"type": "hinge", "limits_deg": [[10, -10]]}}})"),
+              HasSubstr("LeftLeg: limits_deg: entry 0: minimum exceeds maximum"));
+  EXPECT_THAT(ConfigError(R"({"bones": {"LeftLeg": {"type": "hinge", "limits_deg": [[0, 1], [0, 1]]}}})"),
+              HasSubstr("expected 1 [min, max] pairs"));
+  EXPECT_THAT(ConfigError(R"({"bones": {"LeftLeg": {"type": "ball", "axis": [1, 0, 0]}}})"),
+              HasSubstr("only a hinge has an axis"));
+  EXPECT_THAT(ConfigError(R"({"bone": {}})"), HasSubstr("unknown key 'bone'"));
+}
+
+}  // namespace
+}  // namespace mocap
