@@ -28,3 +28,7 @@ mocap_add_test(model mesh_io_test LIBS mocap_model)
 mocap_add_test(model rig_test LIBS mocap_model)
 mocap_add_test(model pose_io_test LIBS mocap_model)
 mocap_add_test(model configs_test LIBS mocap_model)
+
+mocap_add_test(e2e cli_test LIBS mocap_model)
+target_compile_definitions(e2e_cli_test PRIVATE MOCAP_BINARY="$<TARGET_FILE:mocap>")
+add_dependencies(e2e_cli_test mocap)

@@ -1,0 +1,101 @@
+// End-to-end runs of the `mocap` binary as a user would run it.
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/file_util.h"
+#include "model/mesh_io.h"
+
+namespace mocap {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+RunResult RunMocap(const std::string& arguments) {
+  const std::string command = std::string(MOCAP_BINARY) + " " + arguments + " 2>&1";
+  RunResult result;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  std::array<char, 4096> buffer;
+  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) result.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+fs::path TestDir(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_e2e_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
+  const RunResult help = RunMocap("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh"}) {
+    EXPECT_THAT(help.output, HasSubstr(command));
+    const RunResult command_help = RunMocap(std::string(command) + " --help");
+    EXPECT_EQ(command_help.exit_code, 0) << command;
+    EXPECT_THAT(command_help.output, HasSubstr("Example: mocap " + std::string(command))) << command;
+  }
+  EXPECT_THAT(RunMocap("--version").output, HasSubstr("mocap 0."));
+}
+
+TEST(CliTest, DemoWritesAPosedBodyStandingOnTheFloor) {
+  const fs::path out = TestDir("demo");
+  const RunResult demo = RunMocap("demo --out " + out.string());
+  ASSERT_EQ(demo.exit_code, 0) << demo.output;
+  for (const char* file : {"rest.ply", "posed.ply", "posed.obj", "pose.json", "model.mbm", "config.json"}) {
+    EXPECT_TRUE(fs::exists(out / file)) << file;
+  }
+  const Mesh posed = ReadMesh(out / "posed.ply");
+  const Mesh rest = ReadMesh(out / "rest.ply");
+  ASSERT_EQ(posed.vertices.cols(), rest.vertices.cols());
+  // The demo pose stands the body up along world z with its feet near z = 0.
+  EXPECT_NEAR(posed.vertices.row(2).minCoeff(), 0.0, 0.03);
+  EXPECT_GT(posed.vertices.row(2).maxCoeff(), 1.5);
+  // The shipped model file it wrote checks out and the mesh can be reposed from the frame JSON.
+  EXPECT_EQ(RunMocap("model-info " + (out / "model.mbm").string()).exit_code, 0);
+  const RunResult repose = RunMocap("pose-mesh --model " + (out / "model.mbm").string() + " --pose " +
+                               (out / "pose.json").string() + " --out " + (out / "again.ply").string());
+  ASSERT_EQ(repose.exit_code, 0) << repose.output;
+  const Mesh again = ReadMesh(out / "again.ply");
+  EXPECT_LT((again.vertices - posed.vertices).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
+  const fs::path dir = TestDir("bad");
+  fs::create_directories(dir);
+  const RunResult missing_pose = RunMocap("demo --out " + (dir / "o").string() + " --pose " + (dir / "nope.json").string());
+  EXPECT_EQ(missing_pose.exit_code, 2);
+  EXPECT_THAT(missing_pose.output, HasSubstr("nope.json"));
+  EXPECT_FALSE(fs::exists(dir / "o"));
+
+  WriteFileAtomically(dir / "broken.mbm", "MOCAPBM\n garbage");
+  const RunResult broken = RunMocap("model-info " + (dir / "broken.mbm").string());
+  EXPECT_EQ(broken.exit_code, 2);
+  EXPECT_THAT(broken.output, HasSubstr("broken.mbm: not a mocap body model file"));
+
+  WriteFileAtomically(dir / "typo.json", R"({"joint_rotation": {}})");
+  const RunResult typo = RunMocap("pose-mesh --pose " + (dir / "typo.json").string() + " --out " +
+                             (dir / "x.ply").string());
+  EXPECT_EQ(typo.exit_code, 0) << "tracker frames may carry extra keys";
+
+  EXPECT_EQ(RunMocap("no-such-command").exit_code, 2);
+  EXPECT_EQ(RunMocap("synth-model --out " + (dir / "m.mbm").string() + " --rings 3").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace mocap
