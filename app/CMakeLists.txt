@@ -2,6 +2,7 @@
 add_executable(mocap
   commands.cc
   main.cc
+  makehuman_commands.cc
   model_commands.cc
 )
 target_link_libraries(mocap PRIVATE mocap_tracking mocap_capture mocap_model mocap_core

@@ -1,6 +1,7 @@
 #include <cstdlib>
 
 #include "app/command.h"
+#include "app/makehuman_commands.h"
 #include "app/model_commands.h"
 
 namespace mocap::app {
@@ -12,6 +13,10 @@ const std::vector<Command>& Commands() {
       {"model-info", "Check a body model file and print what it holds", DefineModelInfo},
       {"pose-mesh", "Write the mesh of a model in a pose read from a frame JSON file",
        DefinePoseMesh},
+      {"makehuman-pack", "Pack the MakeHuman assets into the project's compact form",
+       DefineMakeHumanPack},
+      {"makehuman-subject", "Write a MakeHuman subject's body from its attributes",
+       DefineMakeHumanSubject},
   };
   return commands;
 }

@@ -1,5 +1,6 @@
 # mocap_core: math, geometry, camera model, kinematic tree, configuration, logging, progress.
 add_library(mocap_core
+  binary_container.cc
   calibration.cc
   config.cc
   error.cc

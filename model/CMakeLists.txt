@@ -3,12 +3,19 @@
 add_library(mocap_model
   body_model.cc
   body_state.cc
+  bvh.cc
+  joint_names.cc
+  joint_regressor.cc
+  makehuman.cc
+  makehuman_assets.cc
+  makehuman_subject.cc
   mesh_io.cc
   model_io.cc
   pose_io.cc
+  retarget.cc
   rig.cc
   synthetic_body.cc
 )
 target_link_libraries(mocap_model
   PUBLIC mocap_core
-  PRIVATE mocap_warnings OpenMeshCore)
+  PRIVATE mocap_warnings OpenMeshCore ZLIB::ZLIB)

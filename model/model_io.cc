@@ -1,108 +1,16 @@
 #include "model/model_io.h"
 
-#include <cstring>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
+#include "core/binary_container.h"
 #include "core/error.h"
-#include "core/file_util.h"
 
 namespace mocap {
 namespace {
 
-constexpr char kMagic[8] = {'M', 'O', 'C', 'A', 'P', 'B', 'M', '\n'};
-constexpr size_t kHeaderBytes = 32;
-
-// FNV-1a, 64 bit: cheap and enough to tell a damaged file from a good one.
-uint64_t Checksum(const uint8_t* data, size_t size) {
-  uint64_t hash = 1469598103934665603ull;
-  for (size_t i = 0; i < size; ++i) {
-    hash ^= data[i];
-    hash *= 1099511628211ull;
-  }
-  return hash;
-}
-
-template <typename Value>
-void AppendLittleEndian(Value value, std::string* out) {
-  static_assert(std::is_integral_v<Value>);
-  for (size_t i = 0; i < sizeof(Value); ++i) out->push_back(static_cast<char>((value >> (8 * i)) & 0xff));
-}
-
-template <typename Value>
-Value ReadLittleEndian(const std::string& bytes, size_t offset) {
-  Value value = 0;
-  for (size_t i = 0; i < sizeof(Value); ++i) {
-    value |= static_cast<Value>(static_cast<uint8_t>(bytes[offset + i])) << (8 * i);
-  }
-  return value;
-}
-
-// Arrays travel as binary blobs of their elements (this build runs on little-endian machines).
-template <typename Element>
-nlohmann::json Blob(const Element* data, size_t count) {
-  const auto* bytes = reinterpret_cast<const uint8_t*>(data);
-  return nlohmann::json::binary(std::vector<uint8_t>(bytes, bytes + count * sizeof(Element)));
-}
-
-class PayloadReader {
- public:
-  PayloadReader(const nlohmann::json& payload, std::string file)
-      : payload_(payload), file_(std::move(file)) {}
-
-  const nlohmann::json& Field(const std::string& key) const {
-    if (!payload_.contains(key)) throw InputError(file_ + ": missing field '" + key + "'");
-    return payload_.at(key);
-  }
-
-  int64_t Integer(const std::string& key) const {
-    const nlohmann::json& value = Field(key);
-    if (!value.is_number_integer()) throw InputError(file_ + ": field '" + key + "' is not an integer");
-    return value.get<int64_t>();
-  }
-
-  std::string String(const std::string& key) const {
-    const nlohmann::json& value = Field(key);
-    if (!value.is_string()) throw InputError(file_ + ": field '" + key + "' is not a string");
-    return value.get<std::string>();
-  }
-
-  // Copies a blob of exactly `count` elements into `out`.
-  template <typename Element>
-  void Array(const std::string& key, size_t count, Element* out) const {
-    const nlohmann::json& value = Field(key);
-    if (!value.is_binary()) throw InputError(file_ + ": field '" + key + "' is not a binary array");
-    const std::vector<uint8_t>& bytes = value.get_binary();
-    if (bytes.size() != count * sizeof(Element)) {
-      throw InputError(file_ + ": field '" + key + "' holds " + std::to_string(bytes.size()) +
-                       " bytes, expected " + std::to_string(count * sizeof(Element)));
-    }
-    if (count > 0) std::memcpy(out, bytes.data(), bytes.size());
-  }
-
-  template <typename Element>
-  std::vector<Element> Vector(const std::string& key, size_t count) const {
-    std::vector<Element> values(count);
-    Array(key, count, values.data());
-    return values;
-  }
-
-  // A count that must be in [minimum, maximum].
-  size_t Count(const std::string& key, int64_t minimum, int64_t maximum) const {
-    const int64_t value = Integer(key);
-    if (value < minimum || value > maximum) {
-      throw InputError(file_ + ": field '" + key + "' = " + std::to_string(value) +
-                       " is out of range [" + std::to_string(minimum) + ", " +
-                       std::to_string(maximum) + "]");
-    }
-    return static_cast<size_t>(value);
-  }
-
- private:
-  const nlohmann::json& payload_;
-  std::string file_;
-};
+constexpr ContainerMagic kMagic = {'M', 'O', 'C', 'A', 'P', 'B', 'M', '\n'};
 
 }  // namespace
 
@@ -148,48 +56,13 @@ void WriteBodyModel(const BodyModel& model, const std::filesystem::path& path) {
   payload["face_sizes_i32"] = Blob(face_sizes.data(), face_sizes.size());
   payload["face_indices_i32"] = Blob(face_indices.data(), face_indices.size());
 
-  const std::vector<uint8_t> cbor = nlohmann::json::to_cbor(payload);
-  std::string bytes(kMagic, sizeof(kMagic));
-  AppendLittleEndian<uint32_t>(kBodyModelFormatVersion, &bytes);
-  AppendLittleEndian<uint32_t>(0, &bytes);
-  AppendLittleEndian<uint64_t>(cbor.size(), &bytes);
-  AppendLittleEndian<uint64_t>(Checksum(cbor.data(), cbor.size()), &bytes);
-  bytes.append(reinterpret_cast<const char*>(cbor.data()), cbor.size());
-  WriteFileAtomically(path, bytes);
+  WriteContainer(path, kMagic, kBodyModelFormatVersion, payload);
 }
 
 BodyModel ReadBodyModel(const std::filesystem::path& path) {
   const std::string file = path.string();
-  const std::string bytes = ReadFileToString(path);
-
-  // Header: magic, version, payload size and checksum, each checked before the payload is parsed.
-  if (bytes.size() < kHeaderBytes || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
-    throw InputError(file + ": not a mocap body model file (bad header)");
-  }
-  const uint32_t version = ReadLittleEndian<uint32_t>(bytes, 8);
-  if (version != kBodyModelFormatVersion) {
-    throw InputError(file + ": body model format version " + std::to_string(version) +
-                     ", this build reads version " + std::to_string(kBodyModelFormatVersion));
-  }
-  const uint64_t payload_size = ReadLittleEndian<uint64_t>(bytes, 16);
-  const uint64_t checksum = ReadLittleEndian<uint64_t>(bytes, 24);
-  if (bytes.size() - kHeaderBytes != payload_size) {
-    throw InputError(file + ": truncated or padded: header announces " +
-                     std::to_string(payload_size) + " payload bytes, file holds " +
-                     std::to_string(bytes.size() - kHeaderBytes));
-  }
-  const auto* payload_bytes = reinterpret_cast<const uint8_t*>(bytes.data()) + kHeaderBytes;
-  if (Checksum(payload_bytes, payload_size) != checksum) {
-    throw InputError(file + ": corrupt (checksum mismatch)");
-  }
-  nlohmann::json payload;
-  try {
-    payload = nlohmann::json::from_cbor(payload_bytes, payload_bytes + payload_size);
-  } catch (const nlohmann::json::exception& error) {
-    throw InputError(file + ": corrupt payload (" + error.what() + ")");
-  }
-  if (!payload.is_object()) throw InputError(file + ": corrupt payload (not a map)");
-
+  const nlohmann::json payload =
+      ReadContainer(path, kMagic, kBodyModelFormatVersion, "mocap body model");
   const PayloadReader reader(payload, file);
   constexpr int64_t kMaxCount = int64_t{1} << 31;
   const size_t num_bones = reader.Count("num_bones", 1, 10000);

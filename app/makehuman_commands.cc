@@ -1,0 +1,114 @@
+#include "app/makehuman_commands.h"
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "model/mesh_io.h"
+#include "model/makehuman_subject.h"
+#include "model/pose.h"
+#include "model/model_io.h"
+
+namespace mocap::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+CommandRunner DefineMakeHumanPack(CLI::App* command) {
+  struct Options {
+    std::string assets;
+    std::string out;
+    int training_subjects = 300;
+    int test_subjects = 100;
+    JointRegressorOptions regressor;
+  };
+  auto options = std::make_shared<Options>();
+  command->add_option("--assets", options->assets, "MakeHuman asset folder (3dobjs/, targets/, rigs/, ...)")
+      ->required();
+  command->add_option("--out", options->out, "Pack file to write")->required();
+  command->add_option("--train", options->training_subjects, "Subjects to fit the joint regressor on")
+      ->capture_default_str();
+  command->add_option("--test", options->test_subjects, "Held-out subjects to measure it on")
+      ->capture_default_str();
+  command->add_option("--candidates", options->regressor.num_candidates,
+                      "Body vertices each joint is regressed from")->capture_default_str();
+  command->add_option("--ridge", options->regressor.ridge, "Ridge weight towards equal weights")
+      ->capture_default_str();
+  command->footer(
+      "Reads the original MakeHuman assets, fits the cmu_mb joint regressor over body vertices\n"
+      "and writes the compact pack that the project ships (data/makehuman/makehuman.pack).\n"
+      "Example: mocap makehuman-pack --assets ../shared/data/makehuman --out data/makehuman/makehuman.pack");
+  return [options]() {
+    if (options->training_subjects < 50 || options->test_subjects < 1) {
+      throw InputError("--train must be at least 50 and --test at least 1");
+    }
+    auto start = std::chrono::steady_clock::now();
+    MakeHumanAssets assets = MakeHumanAssets::ReadOriginals(options->assets);
+    spdlog::info("read {} targets, rigs {} ({} bones) and {} ({} bones) in {:.1f} s",
+                 assets.Targets().size(), assets.CmuRig().name, assets.CmuRig().bones.size(),
+                 assets.DefaultRig().name, assets.DefaultRig().bones.size(), SecondsSince(start));
+    start = std::chrono::steady_clock::now();
+    JointRegressorReport report;
+    assets.SetRegressor(FitCmuJointRegressor(assets, options->training_subjects, options->test_subjects,
+                                             /*seed=*/2024, options->regressor, &report));
+    std::printf("joint regressor (%zu cmu_mb joints, %d exact from body-vertex groups), %.1f s:\n",
+                assets.Regressor().joint_names.size(), report.num_exact_joints, SecondsSince(start));
+    std::printf("  training subjects %d: mean %.2f mm\n", report.num_training_subjects, report.training_mean_mm);
+    std::printf("  held-out subjects %d: mean %.2f mm, max %.2f mm\n", report.num_test_subjects,
+                report.test_mean_mm, report.test_max_mm);
+    for (const auto& [joint, error_mm] : report.worst_joints) {
+      std::printf("  worst: %-28s %.2f mm\n", joint.c_str(), error_mm);
+    }
+    assets.WritePack(options->out);
+    spdlog::info("wrote {} ({:.1f} MB)", options->out, fs::file_size(options->out) / 1e6);
+    return kExitOk;
+  };
+}
+
+CommandRunner DefineMakeHumanSubject(CLI::App* command) {
+  struct Options {
+    std::string pack;
+    std::string out;
+    std::string model_out;
+    MakeHumanAttributes attributes;
+  };
+  auto options = std::make_shared<Options>();
+  command->add_option("--pack", options->pack, "MakeHuman asset pack (default: the shipped one)");
+  command->add_option("--out", options->out, "Mesh of the subject's body (.ply, .obj, ...)")->required();
+  command->add_option("--model-out", options->model_out,
+                      "Also write the subject as a body model file (cmu_mb skeleton and weights)");
+  command->add_option("--gender", options->attributes.gender, "0 female .. 1 male")->capture_default_str();
+  command->add_option("--age", options->attributes.age, "0.5 = 25 years .. 1 = 90 years")->capture_default_str();
+  command->add_option("--muscle", options->attributes.muscle, "0 .. 1")->capture_default_str();
+  command->add_option("--weight", options->attributes.weight, "0 .. 1")->capture_default_str();
+  command->add_option("--height", options->attributes.height, "0 .. 1 (0.5 neutral)")->capture_default_str();
+  command->add_option("--proportions", options->attributes.proportions, "0 .. 1 (0.5 neutral)")
+      ->capture_default_str();
+  command->footer("Example: mocap makehuman-subject --gender 1 --height 0.8 --out tall_man.ply");
+  return [options]() {
+    const fs::path pack = options->pack.empty() ? ShippedMakeHumanPack(DataDir()) : fs::path(options->pack);
+    const MakeHumanAssets assets = MakeHumanAssets::ReadPack(pack);
+    const Eigen::Matrix3Xd vertices = assets.ShapedVertices(options->attributes);
+    const Mesh mesh{vertices.leftCols(kMakeHumanBodyVertices), assets.Base().body_faces};
+    WriteMesh(mesh, options->out);
+    const Eigen::VectorXd heights = mesh.vertices.row(1).transpose();
+    spdlog::info("subject: {:.3f} m tall, {:.0f} years; wrote {}", heights.maxCoeff() - heights.minCoeff(),
+                 options->attributes.AgeYears(), options->out);
+    if (!options->model_out.empty()) {
+      const BodyModel model = MakeHumanSubjectModel(assets, vertices, "MakeHuman subject (no bases)");
+      WriteBodyModel(model, options->model_out);
+      spdlog::info("wrote {}", options->model_out);
+    }
+    return kExitOk;
+  };
+}
+
+}  // namespace mocap::app

@@ -1,0 +1,220 @@
+#include "model/retarget.h"
+
+#include <algorithm>
+#include <limits>
+
+#include <Eigen/SVD>
+
+#include "core/error.h"
+#include "model/body_state.h"
+#include "model/skinning.h"
+
+namespace mocap {
+namespace {
+
+// The rotation R minimising Σ |R a_i − b_i|² (Kabsch), proper (det +1).
+Eigen::Matrix3d BestRotation(const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to) {
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < from.size(); ++i) covariance += to[i] * from[i].transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
+  correction(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
+  return svd.matrixU() * correction * svd.matrixV().transpose();
+}
+
+// Lowest point of a skeleton below its root, along y.
+double LegLength(double root_height, const std::vector<Eigen::Vector3d>& points) {
+  double lowest = root_height;
+  for (const Eigen::Vector3d& point : points) lowest = std::min(lowest, point.y());
+  return root_height - lowest;
+}
+
+}  // namespace
+
+Eigen::Matrix3d WorldFromYUp() {
+  Eigen::Matrix3d rotation;
+  rotation << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  return rotation;
+}
+
+RetargetSkeleton RetargetSkeletonOf(const BodyModel& model, const BodyShape& shape) {
+  RetargetSkeleton skeleton;
+  std::vector<RigidTransformd> rest(model.NumBones());
+  RestSkeleton(model, shape.bone_lengths_m.data(), rest.data());
+  skeleton.bone_names = model.Tree().Names();
+  skeleton.parents = model.Tree().Parents();
+  skeleton.source_joints = skeleton.bone_names;
+  skeleton.heads_m.resize(3, model.NumBones());
+  skeleton.tails_m.resize(3, model.NumBones());
+  for (int bone = 0; bone < model.NumBones(); ++bone) {
+    skeleton.heads_m.col(bone) = rest[bone].translation;
+    skeleton.tails_m.col(bone) =
+        rest[bone].translation + rest[bone].rotation * Eigen::Vector3d::UnitY() * shape.bone_lengths_m[bone];
+  }
+  return skeleton;
+}
+
+RetargetedMotion Retarget(const BvhMotion& source, const RetargetSkeleton& target) {
+  const int num_bones = static_cast<int>(target.bone_names.size());
+  const int num_joints = static_cast<int>(source.joints.size());
+  std::vector<int> joint_of_bone(num_bones, -1);
+  int root = -1;
+  for (int bone = 0; bone < num_bones; ++bone) {
+    if (target.parents[bone] < 0) root = bone;
+    if (target.source_joints[bone].empty()) continue;
+    const std::optional<int> joint = source.FindJoint(target.source_joints[bone]);
+    if (!joint) throw InputError("retarget: the motion has no joint '" + target.source_joints[bone] + "'");
+    joint_of_bone[bone] = *joint;
+  }
+  if (root < 0 || joint_of_bone[root] < 0) throw InputError("retarget: the target's root follows no source joint");
+
+  // Source rest pose: offsets only.
+  std::vector<Eigen::Vector3d> rest_positions(num_joints);
+  std::vector<Eigen::Vector3d> rest_points;
+  for (int j = 0; j < num_joints; ++j) {
+    const int parent = source.joints[j].parent;
+    rest_positions[j] = (parent < 0 ? Eigen::Vector3d::Zero() : rest_positions[parent]) + source.joints[j].offset;
+    rest_points.push_back(rest_positions[j]);
+    if (source.joints[j].has_end_site) rest_points.push_back(rest_positions[j] + source.joints[j].end_site_offset);
+  }
+
+  // The source bone direction of a target bone: towards the source joint of the target child at
+  // its tail, else the joint's end site, else its first child away from it.
+  auto source_direction = [&](int bone) -> Eigen::Vector3d {
+    const int joint = joint_of_bone[bone];
+    for (int child = 0; child < num_bones; ++child) {
+      if (target.parents[child] != bone || joint_of_bone[child] < 0 || joint_of_bone[child] == joint) continue;
+      if ((target.heads_m.col(child) - target.tails_m.col(bone)).norm() > 1e-3) continue;
+      const Eigen::Vector3d direction = rest_positions[joint_of_bone[child]] - rest_positions[joint];
+      if (direction.norm() > 1e-9) return direction;
+    }
+    if (source.joints[joint].has_end_site && source.joints[joint].end_site_offset.norm() > 1e-9) {
+      return source.joints[joint].end_site_offset;
+    }
+    for (int j = 0; j < num_joints; ++j) {
+      if (source.joints[j].parent == joint && source.joints[j].offset.norm() > 1e-9) return source.joints[j].offset;
+    }
+    return Eigen::Vector3d::Zero();
+  };
+
+  // Rest alignments A_b.
+  std::vector<Eigen::Matrix3d> alignments(num_bones, Eigen::Matrix3d::Identity());
+  for (int bone = 0; bone < num_bones; ++bone) {
+    if (joint_of_bone[bone] < 0 || bone == root) continue;
+    const Eigen::Vector3d to = source_direction(bone);
+    const Eigen::Vector3d from = target.tails_m.col(bone) - target.heads_m.col(bone);
+    if (to.norm() > 1e-9 && from.norm() > 1e-9) {
+      alignments[bone] = Eigen::Quaterniond::FromTwoVectors(from, to).toRotationMatrix();
+    }
+  }
+  {
+    // The root: best rotation of the vectors to its followed descendants two levels down.
+    std::vector<Eigen::Vector3d> from, to;
+    for (int bone = 0; bone < num_bones; ++bone) {
+      const int parent = target.parents[bone];
+      const bool near = parent == root || (parent >= 0 && target.parents[parent] == root);
+      if (!near || joint_of_bone[bone] < 0 || joint_of_bone[bone] == joint_of_bone[root]) continue;
+      const Eigen::Vector3d target_vector = target.heads_m.col(bone) - target.heads_m.col(root);
+      const Eigen::Vector3d source_vector = rest_positions[joint_of_bone[bone]] - rest_positions[joint_of_bone[root]];
+      if (target_vector.norm() < 1e-6 || source_vector.norm() < 1e-9) continue;
+      from.push_back(target_vector.normalized());
+      to.push_back(source_vector.normalized());
+    }
+    if (from.size() >= 2) alignments[root] = BestRotation(from, to);
+  }
+
+  RetargetedMotion motion;
+  motion.fps = FrameRateHz(source);
+  const double target_leg = LegLength(target.heads_m(1, root),
+                                      [&] {
+                                        std::vector<Eigen::Vector3d> points;
+                                        for (int b = 0; b < num_bones; ++b) {
+                                          points.push_back(target.heads_m.col(b));
+                                          points.push_back(target.tails_m.col(b));
+                                        }
+                                        return points;
+                                      }());
+  const double source_leg = LegLength(rest_positions[joint_of_bone[root]].y(), rest_points);
+  if (!(source_leg > 0) || !(target_leg > 0)) throw InputError("retarget: a skeleton has no legs below its root");
+  motion.root_scale = target_leg / source_leg;
+
+  const Eigen::Matrix3d world_from_y_up = WorldFromYUp();
+  for (int frame = 0; frame < source.NumFrames(); ++frame) {
+    const std::vector<RigidTransformd> world_from_joint = GlobalJointTransforms(source, frame);
+    // world_from_rest of each bone: C · G_j(t) · A_b, or the parent's for a bone following none
+    // (parents come first).
+    std::vector<Eigen::Quaterniond> rotations(num_bones);
+    for (int bone = 0; bone < num_bones; ++bone) {
+      if (joint_of_bone[bone] >= 0) {
+        rotations[bone] = Eigen::Quaterniond(
+            world_from_y_up * world_from_joint[joint_of_bone[bone]].RotationMatrix() * alignments[bone]).normalized();
+      } else {
+        rotations[bone] = rotations[target.parents[bone]];
+      }
+    }
+    motion.bone_rotations.push_back(std::move(rotations));
+    motion.root_positions_m.push_back(world_from_y_up * (motion.root_scale * world_from_joint[joint_of_bone[root]].translation));
+  }
+  return motion;
+}
+
+std::vector<RigidTransformd> RetargetedBoneTransforms(const RetargetSkeleton& target,
+                                                      const RetargetedMotion& motion, int frame) {
+  const int num_bones = static_cast<int>(target.bone_names.size());
+  std::vector<Eigen::Vector3d> posed_heads(num_bones);
+  std::vector<RigidTransformd> transforms(num_bones);
+  for (int bone = 0; bone < num_bones; ++bone) {
+    const int parent = target.parents[bone];
+    const Eigen::Quaterniond& rotation = motion.bone_rotations[frame][bone];
+    posed_heads[bone] = parent < 0 ? motion.root_positions_m[frame]
+                                   : Eigen::Vector3d(posed_heads[parent] + motion.bone_rotations[frame][parent] *
+                                                                               (target.heads_m.col(bone) - target.heads_m.col(parent)));
+    transforms[bone] = RigidTransformd(rotation, posed_heads[bone] - rotation * target.heads_m.col(bone));
+  }
+  return transforms;
+}
+
+Pose RetargetedPose(const BodyModel& model, const RetargetedMotion& motion, int frame) {
+  const KinematicTree& tree = model.Tree();
+  const std::vector<Eigen::Quaterniond>& rotations = motion.bone_rotations[frame];
+  if (static_cast<int>(rotations.size()) != model.NumBones()) {
+    throw std::invalid_argument("RetargetedPose: the motion was retargeted onto another skeleton");
+  }
+  Pose pose = Pose::Rest(model);
+  pose.root_translation_m = motion.root_positions_m[frame];
+  // root: world_from_model = rotation change of the root (rest model axes are Y-up).
+  pose.root_rotation_rad = QuaternionToAxisAngle(rotations[tree.Root()]);
+  for (int bone = 0; bone < model.NumBones(); ++bone) {
+    const int parent = tree.Parent(bone);
+    if (parent < 0) continue;
+    // Q_b = R̃_b⁻¹ · ΔW_parent⁻¹ · ΔW_b · R̃_b.
+    const Eigen::Quaterniond& rest = model.RestRotation(bone);
+    const Eigen::Quaterniond local = rest.conjugate() * rotations[parent].conjugate() * rotations[bone] * rest;
+    pose.bone_rotations_rad.col(bone) = QuaternionToAxisAngle(local.normalized());
+  }
+  return pose;
+}
+
+double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, RetargetedMotion* motion) {
+  std::vector<int> sole_vertices;
+  for (int v = 0; v < model.NumVertices(); ++v) {
+    const std::string& bone = model.Tree().Name(model.MainBones()[v]);
+    if (bone.find("Foot") != std::string::npos || bone.find("Toe") != std::string::npos) sole_vertices.push_back(v);
+  }
+  if (sole_vertices.empty() || motion->NumFrames() == 0) return 0;
+  BodyState<float> state(model);
+  SetShape(model, shape, &state);
+  std::vector<double> lowest(motion->NumFrames());
+  for (int frame = 0; frame < motion->NumFrames(); ++frame) {
+    SetPose(model, RetargetedPose(model, *motion, frame), &state);
+    double height = std::numeric_limits<double>::infinity();
+    for (int v : sole_vertices) height = std::min(height, static_cast<double>(state.posed_vertices(2, v)));
+    lowest[frame] = height;
+  }
+  std::sort(lowest.begin(), lowest.end());
+  const double level = lowest[static_cast<size_t>(0.02 * (lowest.size() - 1))];
+  for (Eigen::Vector3d& root : motion->root_positions_m) root.z() -= level;
+  return level;
+}
+
+}  // namespace mocap

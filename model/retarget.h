@@ -1,0 +1,75 @@
+// Retargeting a BVH motion onto a target skeleton (the cmu_mb skeleton of a subject, or
+// MakeHuman's 163-bone default rig): each target bone follows one source joint, with the two
+// rest poses aligned, and the root path is scaled by the ratio of the two legs.
+//
+// Rotations transfer as world-orientation changes: target bone b at time t has the world
+// rotation G_j(t)·A_b relative to its own rest, where G_j is the source joint's world rotation
+// (BVH joints rest unrotated) and A_b the rest alignment that turns b's rest direction onto the
+// source bone's rest direction (for the root, the rotation that best aligns the directions to
+// its children and grandchildren). A bone that follows no joint keeps its rest orientation
+// relative to its parent. Both skeletons are Y-up (BVH and MakeHuman); the result is in the
+// project's Z-up world (x, y, z) = (x_src, −z_src, y_src).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "core/rigid_transform.h"
+#include "model/body_model.h"
+#include "model/bvh.h"
+#include "model/pose.h"
+
+namespace mocap {
+
+struct RetargetSkeleton {
+  std::vector<std::string> bone_names;
+  // Parent index per bone, -1 for the root (parents before children).
+  std::vector<int> parents;
+  // Rest heads and tails (3 x bones, metres, Y-up model frame).
+  Eigen::Matrix3Xd heads_m;
+  Eigen::Matrix3Xd tails_m;
+  // Per bone, the source joint it follows; empty follows the parent.
+  std::vector<std::string> source_joints;
+};
+
+// The target skeleton of a body model (bone heads and tails for its mean lengths) following the
+// source joints of the same names.
+RetargetSkeleton RetargetSkeletonOf(const BodyModel& model, const BodyShape& shape);
+
+struct RetargetedMotion {
+  double fps = 0;
+  // Per frame and bone: the rotation R_b taking the bone's rest geometry (Y-up model axes) to
+  // the world (world_from_rest).
+  std::vector<std::vector<Eigen::Quaterniond>> bone_rotations;
+  // Per frame: the world position of the root bone's head, metres.
+  std::vector<Eigen::Vector3d> root_positions_m;
+  // The scale applied to the source's root path (target leg length / source leg length).
+  double root_scale = 1;
+
+  int NumFrames() const { return static_cast<int>(root_positions_m.size()); }
+};
+
+// The motion on `target`. Throws InputError when a source joint named by the target is missing
+// from the motion (the message names it).
+RetargetedMotion Retarget(const BvhMotion& source, const RetargetSkeleton& target);
+
+// Per-bone skinning transforms (world_from_model_rest) of a target skeleton at a frame: x in the
+// rest model frame goes to R_b (x − head_b) + posed head_b, in world.
+std::vector<RigidTransformd> RetargetedBoneTransforms(const RetargetSkeleton& target,
+                                                      const RetargetedMotion& motion, int frame);
+
+// The body model pose of a frame retargeted onto RetargetSkeletonOf(model, ...).
+Pose RetargetedPose(const BodyModel& model, const RetargetedMotion& motion, int frame);
+
+// Puts the motion's soles on the floor z = 0: lowers (or raises) the root path by the level the
+// soles of `model` (vertices of bones named *Foot or *Toe*) reach in the lowest 2% of frames,
+// where a foot stands. Returns that correction in metres (positive: the clip was lowered).
+double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, RetargetedMotion* motion);
+
+// The rotation from Y-up source/model axes to the project's Z-up world.
+Eigen::Matrix3d WorldFromYUp();
+
+}  // namespace mocap
