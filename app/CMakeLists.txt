@@ -1,6 +1,7 @@
 # The single `mocap` binary: parsing, validation and wiring of the libraries.
 add_executable(mocap
   commands.cc
+  corpus_commands.cc
   main.cc
   makehuman_commands.cc
   model_commands.cc

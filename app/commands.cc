@@ -1,6 +1,7 @@
 #include <cstdlib>
 
 #include "app/command.h"
+#include "app/corpus_commands.h"
 #include "app/makehuman_commands.h"
 #include "app/model_commands.h"
 
@@ -17,6 +18,9 @@ const std::vector<Command>& Commands() {
        DefineMakeHumanPack},
       {"makehuman-subject", "Write a MakeHuman subject's body from its attributes",
        DefineMakeHumanSubject},
+      {"synth-scans", "Write a registered-scan corpus of MakeHuman subjects in many poses",
+       DefineSynthScans},
+      {"scan-sheet", "Render a contact sheet of a scan corpus", DefineScanSheet},
   };
   return commands;
 }

@@ -1,5 +1,6 @@
 #include "app/makehuman_commands.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -8,6 +9,7 @@
 #include "core/log.h"
 #include "model/mesh_io.h"
 #include "model/makehuman_subject.h"
+#include "model/scan_corpus.h"
 #include "model/pose.h"
 #include "model/model_io.h"
 
@@ -15,6 +17,18 @@ namespace mocap::app {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The given files, or every .bvh file of `folder` in name order when none is given.
+std::vector<fs::path> BvhFilesOrDefault(const std::vector<std::string>& given, const fs::path& folder) {
+  std::vector<fs::path> paths(given.begin(), given.end());
+  if (paths.empty() && fs::is_directory(folder)) {
+    for (const auto& entry : fs::directory_iterator(folder)) {
+      if (entry.path().extension() == ".bvh") paths.push_back(entry.path());
+    }
+    std::sort(paths.begin(), paths.end());
+  }
+  return paths;
+}
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -29,6 +43,8 @@ CommandRunner DefineMakeHumanPack(CLI::App* command) {
     int training_subjects = 300;
     int test_subjects = 100;
     JointRegressorOptions regressor;
+    std::vector<std::string> poses;
+    std::vector<std::string> clips;
   };
   auto options = std::make_shared<Options>();
   command->add_option("--assets", options->assets, "MakeHuman asset folder (3dobjs/, targets/, rigs/, ...)")
@@ -42,6 +58,9 @@ CommandRunner DefineMakeHumanPack(CLI::App* command) {
                       "Body vertices each joint is regressed from")->capture_default_str();
   command->add_option("--ridge", options->regressor.ridge, "Ridge weight towards equal weights")
       ->capture_default_str();
+  command->add_option("--pose", options->poses,
+                      "Default-rig BVH poses for posed training subjects (default: data/makehuman/poses/*.bvh)");
+  command->add_option("--clip", options->clips, "CMU BVH clips for posed training subjects (default: data/motion/cmu/*.bvh)");
   command->footer(
       "Reads the original MakeHuman assets, fits the cmu_mb joint regressor over body vertices\n"
       "and writes the compact pack that the project ships (data/makehuman/makehuman.pack).\n"
@@ -56,14 +75,19 @@ CommandRunner DefineMakeHumanPack(CLI::App* command) {
                  assets.Targets().size(), assets.CmuRig().name, assets.CmuRig().bones.size(),
                  assets.DefaultRig().name, assets.DefaultRig().bones.size(), SecondsSince(start));
     start = std::chrono::steady_clock::now();
+    const fs::path data(DataDir());
+    const std::vector<ScanPose> poses =
+        LoadScanPoses(BvhFilesOrDefault(options->poses, data / "makehuman" / "poses"),
+                      BvhFilesOrDefault(options->clips, data / "motion" / "cmu"), /*clip_sample_fps=*/10);
     JointRegressorReport report;
-    assets.SetRegressor(FitCmuJointRegressor(assets, options->training_subjects, options->test_subjects,
+    assets.SetRegressor(FitCmuJointRegressor(assets, poses, options->training_subjects, options->test_subjects,
                                              /*seed=*/2024, options->regressor, &report));
     std::printf("joint regressor (%zu cmu_mb joints, %d exact from body-vertex groups), %.1f s:\n",
                 assets.Regressor().joint_names.size(), report.num_exact_joints, SecondsSince(start));
     std::printf("  training subjects %d: mean %.2f mm\n", report.num_training_subjects, report.training_mean_mm);
-    std::printf("  held-out subjects %d: mean %.2f mm, max %.2f mm\n", report.num_test_subjects,
-                report.test_mean_mm, report.test_max_mm);
+    std::printf("  held-out subjects %d: mean %.2f mm (at rest %.2f, posed %.2f), max %.2f mm\n",
+                report.num_test_subjects, report.test_mean_mm, report.test_rest_mean_mm, report.test_posed_mean_mm,
+                report.test_max_mm);
     for (const auto& [joint, error_mm] : report.worst_joints) {
       std::printf("  worst: %-28s %.2f mm\n", joint.c_str(), error_mm);
     }
@@ -107,6 +131,55 @@ CommandRunner DefineMakeHumanSubject(CLI::App* command) {
       WriteBodyModel(model, options->model_out);
       spdlog::info("wrote {}", options->model_out);
     }
+    return kExitOk;
+  };
+}
+
+CommandRunner DefineSynthScans(CLI::App* command) {
+  struct Options {
+    std::string out;
+    std::string pack;
+    std::vector<std::string> poses;
+    std::vector<std::string> clips;
+    ScanCorpusOptions corpus;
+    bool force = false;
+  };
+  auto options = std::make_shared<Options>();
+  command->add_option("--out", options->out, "Corpus folder to write")->required();
+  command->add_option("--pack", options->pack, "MakeHuman asset pack (default: the shipped one)");
+  command->add_option("--pose", options->poses,
+                      "BVH pose files on MakeHuman's default rig (default: data/makehuman/poses/*.bvh)");
+  command->add_option("--clip", options->clips, "BVH clips with CMU joint names (default: data/motion/cmu/*.bvh)");
+  command->add_option("--subjects", options->corpus.num_subjects, "Subjects")->capture_default_str();
+  command->add_option("--scans", options->corpus.num_scans, "Scans in all")->capture_default_str();
+  command->add_option("--multi-pose-subjects", options->corpus.num_multi_pose_subjects,
+                      "Subjects with more than one scan (the rest get one)")->capture_default_str();
+  command->add_option("--noise-mm", options->corpus.noise_mm, "Per-coordinate vertex noise (standard deviation)")
+      ->capture_default_str();
+  command->add_option("--clip-fps", options->corpus.clip_sample_fps, "Rate at which clip frames become poses")
+      ->capture_default_str();
+  command->add_option("--seed", options->corpus.seed, "Seed of all random choices")->capture_default_str();
+  command->add_option("--threads", options->corpus.threads, "Worker threads (0: all cores)")->capture_default_str();
+  command->add_flag("--force", options->force, "Replace an existing corpus folder");
+  command->footer(
+      "Writes a registered-scan corpus (index.json, <subject>/<scan>.ply and a ground-truth\n"
+      "<scan>.json each): MakeHuman subjects posed with the 163-bone default rig and dual-quaternion\n"
+      "skinning. The default size mirrors the seed's data set.\n"
+      "Example: mocap synth-scans --out out/corpus");
+  return [options]() {
+    namespace fs = std::filesystem;
+    const fs::path data(DataDir());
+    const std::vector<fs::path> poses = BvhFilesOrDefault(options->poses, data / "makehuman" / "poses");
+    const std::vector<fs::path> clips = BvhFilesOrDefault(options->clips, data / "motion" / "cmu");
+    if (!options->corpus.Check()) throw InputError("synth-scans: invalid options (see above)");
+    const fs::path pack = options->pack.empty() ? ShippedMakeHumanPack(data) : fs::path(options->pack);
+    const MakeHumanAssets assets = MakeHumanAssets::ReadPack(pack);
+    const std::vector<ScanPose> pose_pool = LoadScanPoses(poses, clips, options->corpus.clip_sample_fps);
+    spdlog::info("{} poses from {} pose files and {} clips", pose_pool.size(), poses.size(), clips.size());
+    const ScanCorpusReport report = WriteScanCorpus(assets, pose_pool, options->corpus, options->out, options->force);
+    std::printf("corpus %s: %d subjects, %d scans (%d subjects with several poses hold %d), %.1f s, %.1f MB\n",
+                options->out.c_str(), report.num_subjects, report.num_scans, report.num_multi_pose_subjects,
+                report.num_scans_of_multi_pose_subjects, report.seconds, report.bytes / 1e6);
     return kExitOk;
   };
 }

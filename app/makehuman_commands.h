@@ -1,4 +1,4 @@
-// Commands about the MakeHuman assets: makehuman-pack, makehuman-subject.
+// Commands about the MakeHuman assets: makehuman-pack, makehuman-subject, synth-scans.
 #pragma once
 
 #include "app/command.h"
@@ -7,5 +7,6 @@ namespace mocap::app {
 
 CommandRunner DefineMakeHumanPack(CLI::App* command);
 CommandRunner DefineMakeHumanSubject(CLI::App* command);
+CommandRunner DefineSynthScans(CLI::App* command);
 
 }  // namespace mocap::app

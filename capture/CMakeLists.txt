@@ -1,3 +1,9 @@
-# mocap_capture: see DESIGN.md. Holds no code yet; its issue fills it in.
-add_library(mocap_capture INTERFACE)
-target_link_libraries(mocap_capture INTERFACE mocap_model)
+# mocap_capture: frame sources, synchronisation, calibration import, silhouettes, and the
+# software rasteriser that draws meshes into images.
+add_library(mocap_capture
+  image_util.cc
+  mesh_render.cc
+)
+target_link_libraries(mocap_capture
+  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs
+  PRIVATE mocap_warnings)

@@ -3,6 +3,7 @@
 add_library(mocap_model
   body_model.cc
   body_state.cc
+  dual_quaternion_skinning.cc
   bvh.cc
   joint_names.cc
   joint_regressor.cc
@@ -14,6 +15,7 @@ add_library(mocap_model
   pose_io.cc
   retarget.cc
   rig.cc
+  scan_corpus.cc
   synthetic_body.cc
 )
 target_link_libraries(mocap_model

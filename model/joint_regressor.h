@@ -24,8 +24,8 @@ struct JointRegressor {
 
 struct JointRegressorOptions {
   // Candidate vertices per joint: the nearest ones to the joint on the first training mesh.
-  // 400 with ridge 1e-7 measured best on held-out MakeHuman subjects (0.4 mm mean; 48 with 1e-4
-  // gave 6 mm: joints deep inside the trunk need vertices from both sides of it).
+  // 400 with ridge 1e-7 measured best on held-out MakeHuman subjects, posed and at rest (1.0 mm
+  // mean; 48 with 1e-4 gave 7.8 mm: joints deep in the trunk need vertices from all around).
   int num_candidates = 400;
   // Ridge weight pulling the solution towards equal weights, relative to the data term's scale.
   double ridge = 1e-7;

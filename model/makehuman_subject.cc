@@ -4,6 +4,7 @@
 #include <set>
 
 #include "core/log.h"
+#include "model/scan_corpus.h"
 
 namespace mocap {
 namespace {
@@ -115,20 +116,30 @@ BodyModel MakeHumanSubjectModel(const MakeHumanAssets& assets, const Eigen::Matr
   return BodyModel(std::move(data));
 }
 
-JointRegressor FitCmuJointRegressor(const MakeHumanAssets& assets, int num_training, int num_test,
-                                    uint32_t seed, const JointRegressorOptions& options,
-                                    JointRegressorReport* report) {
+JointRegressor FitCmuJointRegressor(const MakeHumanAssets& assets, const std::vector<ScanPose>& poses,
+                                    int num_training, int num_test, uint32_t seed,
+                                    const JointRegressorOptions& options, JointRegressorReport* report) {
   const std::vector<std::string> joint_names = CmuJointNames(assets);
   const MakeHumanRig& rig = assets.CmuRig();
   std::mt19937 random(seed);
   std::vector<Eigen::Matrix3Xd> meshes, joints;
-  // The default subject first: its geometry picks each joint's candidate vertices.
+  std::vector<bool> posed;
+  // The default subject at rest first: its geometry picks each joint's candidate vertices.
   std::vector<MakeHumanAttributes> subjects = {MakeHumanAttributes{}};
   for (int i = 1; i < num_training + num_test; ++i) subjects.push_back(SampleAdultAttributes(&random));
-  for (const MakeHumanAttributes& attributes : subjects) {
-    const Eigen::Matrix3Xd vertices = assets.ShapedVertices(attributes);
-    meshes.push_back(BodyColumns(vertices));
-    joints.push_back(RigJointPositions(rig, joint_names, vertices));
+  std::uniform_int_distribution<size_t> any_pose(0, poses.empty() ? 0 : poses.size() - 1);
+  for (size_t i = 0; i < subjects.size(); ++i) {
+    const Eigen::Matrix3Xd vertices = assets.ShapedVertices(subjects[i]);
+    if (!poses.empty() && i % 4 != 0) {
+      SynthesizedScan scan = SynthesizeScan(assets, vertices, poses[any_pose(random)]);
+      meshes.push_back(std::move(scan.vertices_m));
+      joints.push_back(std::move(scan.cmu_joints_m));
+      posed.push_back(true);
+    } else {
+      meshes.push_back(BodyColumns(vertices));
+      joints.push_back(RigJointPositions(rig, joint_names, vertices));
+      posed.push_back(false);
+    }
   }
   const std::vector<Eigen::Matrix3Xd> training_meshes(meshes.begin(), meshes.begin() + num_training);
   const std::vector<Eigen::Matrix3Xd> training_joints(joints.begin(), joints.begin() + num_training);
@@ -153,18 +164,24 @@ JointRegressor FitCmuJointRegressor(const MakeHumanAssets& assets, int num_train
     std::vector<double> joint_error(joint_names.size(), 0.0);
     double training_sum = 0;
     double test_sum = 0;
+    double rest_sum = 0, posed_sum = 0;
+    int rest_count = 0, posed_count = 0;
     for (size_t s = 0; s < meshes.size(); ++s) {
       const Eigen::VectorXd errors = (regressor.Apply(meshes[s]) - joints[s]).colwise().norm().transpose() * 1000;
       if (static_cast<int>(s) < num_training) {
         training_sum += errors.mean();
       } else {
         test_sum += errors.mean();
+        (posed[s] ? posed_sum : rest_sum) += errors.mean();
+        ++(posed[s] ? posed_count : rest_count);
         report->test_max_mm = std::max(report->test_max_mm, errors.maxCoeff());
         for (size_t j = 0; j < joint_names.size(); ++j) joint_error[j] += errors[j] / num_test;
       }
     }
     report->training_mean_mm = training_sum / std::max(1, num_training);
     report->test_mean_mm = test_sum / std::max(1, num_test);
+    report->test_rest_mean_mm = rest_sum / std::max(1, rest_count);
+    report->test_posed_mean_mm = posed_sum / std::max(1, posed_count);
     std::vector<size_t> order(joint_names.size());
     for (size_t j = 0; j < order.size(); ++j) order[j] = j;
     std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return joint_error[a] > joint_error[b]; });

@@ -37,12 +37,16 @@ std::vector<std::string> CmuJointNames(const MakeHumanAssets& assets);
 BodyModel MakeHumanSubjectModel(const MakeHumanAssets& assets, const Eigen::Matrix3Xd& vertices_m,
                                 const std::string& name);
 
+struct ScanPose;
+
 struct JointRegressorReport {
   int num_training_subjects = 0;
   int num_test_subjects = 0;
-  // Joint errors over the held-out subjects in millimetres.
+  // Joint errors over the held-out subjects in millimetres: all, at rest, posed.
   double test_mean_mm = 0;
   double test_max_mm = 0;
+  double test_rest_mean_mm = 0;
+  double test_posed_mean_mm = 0;
   double training_mean_mm = 0;
   // Joints taken exactly as their vertex groups (all on the body).
   int num_exact_joints = 0;
@@ -51,10 +55,12 @@ struct JointRegressorReport {
 };
 
 // Fits the cmu_mb joint regressor over body vertices on `num_training` random adult subjects
-// and measures it on `num_test` others. Joints whose vertex groups lie on the body are taken
-// exactly; the rest (joint cubes) by FitJointRegressor.
-JointRegressor FitCmuJointRegressor(const MakeHumanAssets& assets, int num_training, int num_test,
-                                    uint32_t seed, const JointRegressorOptions& options,
-                                    JointRegressorReport* report);
+// and measures it on `num_test` others. With `poses`, three subjects in four are posed with a
+// random one of them (SynthesizeScan), so that the regressor holds on posed scans too; the
+// others stay at rest. Joints whose vertex groups lie on the body are taken exactly; the rest
+// (joint cubes) by FitJointRegressor.
+JointRegressor FitCmuJointRegressor(const MakeHumanAssets& assets, const std::vector<ScanPose>& poses,
+                                    int num_training, int num_test, uint32_t seed,
+                                    const JointRegressorOptions& options, JointRegressorReport* report);
 
 }  // namespace mocap

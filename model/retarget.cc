@@ -22,11 +22,11 @@ Eigen::Matrix3d BestRotation(const std::vector<Eigen::Vector3d>& from, const std
   return svd.matrixU() * correction * svd.matrixV().transpose();
 }
 
-// Lowest point of a skeleton below its root, along y.
-double LegLength(double root_height, const std::vector<Eigen::Vector3d>& points) {
-  double lowest = root_height;
-  for (const Eigen::Vector3d& point : points) lowest = std::min(lowest, point.y());
-  return root_height - lowest;
+// How far the lowest point of a skeleton lies below its root along `up`.
+double LegLength(const Eigen::Vector3d& root, const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& up) {
+  double lowest = root.dot(up);
+  for (const Eigen::Vector3d& point : points) lowest = std::min(lowest, point.dot(up));
+  return root.dot(up) - lowest;
 }
 
 }  // namespace
@@ -54,7 +54,8 @@ RetargetSkeleton RetargetSkeletonOf(const BodyModel& model, const BodyShape& sha
   return skeleton;
 }
 
-RetargetedMotion Retarget(const BvhMotion& source, const RetargetSkeleton& target) {
+RetargetedMotion Retarget(const BvhMotion& source, const RetargetSkeleton& target,
+                          const Eigen::Matrix3d& world_from_source) {
   const int num_bones = static_cast<int>(target.bone_names.size());
   const int num_joints = static_cast<int>(source.joints.size());
   std::vector<int> joint_of_bone(num_bones, -1);
@@ -125,7 +126,7 @@ RetargetedMotion Retarget(const BvhMotion& source, const RetargetSkeleton& targe
 
   RetargetedMotion motion;
   motion.fps = FrameRateHz(source);
-  const double target_leg = LegLength(target.heads_m(1, root),
+  const double target_leg = LegLength(target.heads_m.col(root),
                                       [&] {
                                         std::vector<Eigen::Vector3d> points;
                                         for (int b = 0; b < num_bones; ++b) {
@@ -133,27 +134,31 @@ RetargetedMotion Retarget(const BvhMotion& source, const RetargetSkeleton& targe
                                           points.push_back(target.tails_m.col(b));
                                         }
                                         return points;
-                                      }());
-  const double source_leg = LegLength(rest_positions[joint_of_bone[root]].y(), rest_points);
+                                      }(),
+                                      Eigen::Vector3d::UnitY());
+  const Eigen::Vector3d source_up = world_from_source.transpose() * Eigen::Vector3d::UnitZ();
+  const double source_leg = LegLength(rest_positions[joint_of_bone[root]], rest_points, source_up);
   if (!(source_leg > 0) || !(target_leg > 0)) throw InputError("retarget: a skeleton has no legs below its root");
   motion.root_scale = target_leg / source_leg;
 
-  const Eigen::Matrix3d world_from_y_up = WorldFromYUp();
   for (int frame = 0; frame < source.NumFrames(); ++frame) {
     const std::vector<RigidTransformd> world_from_joint = GlobalJointTransforms(source, frame);
-    // world_from_rest of each bone: C · G_j(t) · A_b, or the parent's for a bone following none
-    // (parents come first).
+    // world_from_rest of each bone: C · G_j(t) · A_b; the parent's for a bone that follows no
+    // joint or the same joint as its parent (twist and split bones of one source bone move
+    // as one piece). Parents come first.
     std::vector<Eigen::Quaterniond> rotations(num_bones);
     for (int bone = 0; bone < num_bones; ++bone) {
-      if (joint_of_bone[bone] >= 0) {
+      const int parent = target.parents[bone];
+      const bool chain = parent >= 0 && joint_of_bone[bone] == joint_of_bone[parent];
+      if (joint_of_bone[bone] >= 0 && !chain) {
         rotations[bone] = Eigen::Quaterniond(
-            world_from_y_up * world_from_joint[joint_of_bone[bone]].RotationMatrix() * alignments[bone]).normalized();
+            world_from_source * world_from_joint[joint_of_bone[bone]].RotationMatrix() * alignments[bone]).normalized();
       } else {
         rotations[bone] = rotations[target.parents[bone]];
       }
     }
     motion.bone_rotations.push_back(std::move(rotations));
-    motion.root_positions_m.push_back(world_from_y_up * (motion.root_scale * world_from_joint[joint_of_bone[root]].translation));
+    motion.root_positions_m.push_back(world_from_source * (motion.root_scale * world_from_joint[joint_of_bone[root]].translation));
   }
   return motion;
 }

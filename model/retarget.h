@@ -6,8 +6,8 @@
 // rotation G_j(t)·A_b relative to its own rest, where G_j is the source joint's world rotation
 // (BVH joints rest unrotated) and A_b the rest alignment that turns b's rest direction onto the
 // source bone's rest direction (for the root, the rotation that best aligns the directions to
-// its children and grandchildren). A bone that follows no joint keeps its rest orientation
-// relative to its parent. Both skeletons are Y-up (BVH and MakeHuman); the result is in the
+// its children and grandchildren). A bone that follows no joint, or the same joint as its
+// parent, keeps its rest orientation relative to its parent. Both skeletons are Y-up (BVH and MakeHuman); the result is in the
 // project's Z-up world (x, y, z) = (x_src, −z_src, y_src).
 #pragma once
 
@@ -23,6 +23,9 @@
 #include "model/pose.h"
 
 namespace mocap {
+
+// The rotation from Y-up source/model axes to the project's Z-up world.
+Eigen::Matrix3d WorldFromYUp();
 
 struct RetargetSkeleton {
   std::vector<std::string> bone_names;
@@ -52,9 +55,12 @@ struct RetargetedMotion {
   int NumFrames() const { return static_cast<int>(root_positions_m.size()); }
 };
 
-// The motion on `target`. Throws InputError when a source joint named by the target is missing
-// from the motion (the message names it).
-RetargetedMotion Retarget(const BvhMotion& source, const RetargetSkeleton& target);
+// The motion on `target`. `world_from_source` turns the source's axes into the Z-up world:
+// WorldFromYUp() for Y-up files (CMU), identity for Z-up ones (MakeHuman's pose files). Throws
+// InputError when a source joint named by the target is missing from the motion (the message
+// names it).
+RetargetedMotion Retarget(const BvhMotion& source, const RetargetSkeleton& target,
+                          const Eigen::Matrix3d& world_from_source = WorldFromYUp());
 
 // Per-bone skinning transforms (world_from_model_rest) of a target skeleton at a frame: x in the
 // rest model frame goes to R_b (x − head_b) + posed head_b, in world.
@@ -68,8 +74,5 @@ Pose RetargetedPose(const BodyModel& model, const RetargetedMotion& motion, int 
 // soles of `model` (vertices of bones named *Foot or *Toe*) reach in the lowest 2% of frames,
 // where a foot stands. Returns that correction in metres (positive: the clip was lowered).
 double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, RetargetedMotion* motion);
-
-// The rotation from Y-up source/model axes to the project's Z-up world.
-Eigen::Matrix3d WorldFromYUp();
 
 }  // namespace mocap

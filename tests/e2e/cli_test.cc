@@ -44,7 +44,8 @@ fs::path TestDir(const std::string& name) {
 TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   const RunResult help = RunMocap("--help");
   EXPECT_EQ(help.exit_code, 0);
-  for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh"}) {
+  for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh", "makehuman-pack",
+                              "makehuman-subject", "synth-scans", "scan-sheet"}) {
     EXPECT_THAT(help.output, HasSubstr(command));
     const RunResult command_help = RunMocap(std::string(command) + " --help");
     EXPECT_EQ(command_help.exit_code, 0) << command;
@@ -73,6 +74,28 @@ TEST(CliTest, DemoWritesAPosedBodyStandingOnTheFloor) {
   ASSERT_EQ(repose.exit_code, 0) << repose.output;
   const Mesh again = ReadMesh(out / "again.ply");
   EXPECT_LT((again.vertices - posed.vertices).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+TEST(CliTest, ScanCorpusFromTheShippedAssets) {
+  const fs::path dir = TestDir("corpus");
+  const std::string corpus = (dir / "corpus").string();
+  const RunResult synth = RunMocap("synth-scans --out " + corpus + " --subjects 3 --scans 5 --multi-pose-subjects 1");
+  ASSERT_EQ(synth.exit_code, 0) << synth.output;
+  EXPECT_THAT(synth.output, HasSubstr("3 subjects, 5 scans (1 subjects with several poses hold 3)"));
+  EXPECT_TRUE(fs::exists(dir / "corpus" / "s000" / "p002.ply"));
+  // A second run does not overwrite the corpus without --force.
+  const RunResult again = RunMocap("synth-scans --out " + corpus + " --subjects 3 --scans 5 --multi-pose-subjects 1");
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_THAT(again.output, HasSubstr("exists already"));
+  const RunResult sheet = RunMocap("scan-sheet " + corpus + " --out " + (dir / "sheet.png").string());
+  ASSERT_EQ(sheet.exit_code, 0) << sheet.output;
+  EXPECT_GT(fs::file_size(dir / "sheet.png"), 10000u);
+
+  const RunResult subject = RunMocap("makehuman-subject --height 1 --out " + (dir / "tall.ply").string());
+  ASSERT_EQ(subject.exit_code, 0) << subject.output;
+  const Mesh tall = ReadMesh(dir / "tall.ply");
+  EXPECT_NEAR(tall.vertices.row(1).maxCoeff() - tall.vertices.row(1).minCoeff(), 2.39, 0.01);
+  EXPECT_EQ(RunMocap("makehuman-subject --age 0.2 --out " + (dir / "child.ply").string()).exit_code, 2);
 }
 
 TEST(CliTest, BadInputIsNamedAndExitsNonZero) {

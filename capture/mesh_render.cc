@@ -1,0 +1,81 @@
+#include "capture/mesh_render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/log.h"
+
+namespace mocap {
+
+bool MeshRenderOptions::Check() const {
+  if (!(ambient >= 0 && ambient <= 1)) {
+    spdlog::error("MeshRenderOptions: ambient must be in [0, 1]");
+    return false;
+  }
+  return true;
+}
+
+void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions& options, cv::Mat* image,
+                cv::Mat* depth_m, cv::Mat* mask) {
+  const int width = camera.intrinsics.width_px;
+  const int height = camera.intrinsics.height_px;
+  if (image->empty()) *image = cv::Mat(height, width, CV_8UC3, cv::Scalar(0, 0, 0));
+  if (depth_m->empty()) *depth_m = cv::Mat(height, width, CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
+  if (mask != nullptr && mask->empty()) *mask = cv::Mat(height, width, CV_8U, cv::Scalar(0));
+  if (image->size() != cv::Size(width, height) || image->type() != CV_8UC3 ||
+      depth_m->size() != cv::Size(width, height) || depth_m->type() != CV_32F) {
+    throw std::invalid_argument("RenderMesh: image and depth must match the camera's size");
+  }
+
+  // Every vertex once: camera-frame position and pixel.
+  const Eigen::Index num_vertices = mesh.vertices.cols();
+  std::vector<Eigen::Vector3d> in_camera(num_vertices);
+  std::vector<Eigen::Vector2d> in_image(num_vertices);
+  for (Eigen::Index v = 0; v < num_vertices; ++v) {
+    in_camera[v] = camera.cam_from_world * Eigen::Vector3d(mesh.vertices.col(v));
+    in_image[v] = in_camera[v].z() > 1e-6 ? ProjectToImage(camera.intrinsics, in_camera[v]) : Eigen::Vector2d(-1e9, -1e9);
+  }
+
+  auto draw_triangle = [&](int a, int b, int c) {
+    if (in_camera[a].z() <= 1e-6 || in_camera[b].z() <= 1e-6 || in_camera[c].z() <= 1e-6) return;
+    const Eigen::Vector2d& pa = in_image[a];
+    const Eigen::Vector2d& pb = in_image[b];
+    const Eigen::Vector2d& pc = in_image[c];
+    const double area = (pb - pa).x() * (pc - pa).y() - (pb - pa).y() * (pc - pa).x();
+    if (std::abs(area) < 1e-12) return;
+    // Lambert shading by the face normal, light from the camera; both sides lit.
+    const Eigen::Vector3d normal = (in_camera[b] - in_camera[a]).cross(in_camera[c] - in_camera[a]).normalized();
+    const Eigen::Vector3d centre = (in_camera[a] + in_camera[b] + in_camera[c]).normalized();
+    const double shade = options.ambient + (1 - options.ambient) * std::abs(normal.dot(centre));
+    const cv::Vec3b color(cv::saturate_cast<uchar>(options.color_bgr[0] * shade),
+                          cv::saturate_cast<uchar>(options.color_bgr[1] * shade),
+                          cv::saturate_cast<uchar>(options.color_bgr[2] * shade));
+    const int x_min = std::max(0, static_cast<int>(std::ceil(std::min({pa.x(), pb.x(), pc.x()}))));
+    const int x_max = std::min(width - 1, static_cast<int>(std::floor(std::max({pa.x(), pb.x(), pc.x()}))));
+    const int y_min = std::max(0, static_cast<int>(std::ceil(std::min({pa.y(), pb.y(), pc.y()}))));
+    const int y_max = std::min(height - 1, static_cast<int>(std::floor(std::max({pa.y(), pb.y(), pc.y()}))));
+    for (int y = y_min; y <= y_max; ++y) {
+      float* depth_row = depth_m->ptr<float>(y);
+      cv::Vec3b* image_row = image->ptr<cv::Vec3b>(y);
+      uchar* mask_row = mask != nullptr ? mask->ptr<uchar>(y) : nullptr;
+      for (int x = x_min; x <= x_max; ++x) {
+        // Barycentric coordinates of the pixel centre.
+        const double w_a = ((pb.x() - x) * (pc.y() - y) - (pb.y() - y) * (pc.x() - x)) / area;
+        const double w_b = ((pc.x() - x) * (pa.y() - y) - (pc.y() - y) * (pa.x() - x)) / area;
+        const double w_c = 1 - w_a - w_b;
+        if (w_a < 0 || w_b < 0 || w_c < 0) continue;
+        const float depth = static_cast<float>(w_a * in_camera[a].z() + w_b * in_camera[b].z() + w_c * in_camera[c].z());
+        if (depth >= depth_row[x]) continue;
+        depth_row[x] = depth;
+        image_row[x] = color;
+        if (mask_row != nullptr) mask_row[x] = 255;
+      }
+    }
+  };
+  for (const std::vector<int>& face : mesh.faces) {
+    for (size_t k = 1; k + 1 < face.size(); ++k) draw_triangle(face[0], face[k], face[k + 1]);
+  }
+}
+
+}  // namespace mocap

@@ -1,0 +1,29 @@
+// A small software rasteriser: flat-shaded triangles with a z-buffer, seen through the
+// project's camera model, into OpenCV images. Masks are exact coverage of the projected
+// triangles (pixel centres inside a triangle), so they can serve as ground-truth silhouettes.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "core/camera.h"
+#include "model/mesh_io.h"
+
+namespace mocap {
+
+struct MeshRenderOptions {
+  // Surface colour (BGR, 0..255) before shading.
+  cv::Vec3f color_bgr = cv::Vec3f(170, 190, 220);
+  // Fraction of light that reaches faces turned away from the light.
+  double ambient = 0.25;
+  bool Check() const;  // logs each violated constraint and returns false
+};
+
+// Draws `mesh` (world coordinates, metres) as seen by `camera` into `image` (CV_8UC3, the
+// camera's size; drawn over what it holds), keeping `depth_m` (CV_32F, +inf where empty; may be
+// reused across meshes) and setting `mask` (CV_8U, 255 where covered) when not null. The light
+// comes from the camera. Vertices are projected with distortion; triangles are filled linearly
+// between their projected corners.
+void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions& options, cv::Mat* image,
+                cv::Mat* depth_m, cv::Mat* mask);
+
+}  // namespace mocap
