@@ -21,6 +21,8 @@ const std::vector<Command>& Commands() {
       {"synth-scans", "Write a registered-scan corpus of MakeHuman subjects in many poses",
        DefineSynthScans},
       {"scan-sheet", "Render a contact sheet of a scan corpus", DefineScanSheet},
+      {"retarget", "Retarget a BVH clip onto a MakeHuman subject, one frame JSON per frame",
+       DefineRetarget},
   };
   return commands;
 }

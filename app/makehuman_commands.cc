@@ -10,6 +10,13 @@
 #include "model/mesh_io.h"
 #include "model/makehuman_subject.h"
 #include "model/scan_corpus.h"
+#include "model/body_state.h"
+#include "model/bvh.h"
+#include "model/joint_names.h"
+#include "model/pose_io.h"
+#include "model/retarget.h"
+#include "capture/image_util.h"
+#include "capture/mesh_render.h"
 #include "model/pose.h"
 #include "model/model_io.h"
 
@@ -180,6 +187,73 @@ CommandRunner DefineSynthScans(CLI::App* command) {
     std::printf("corpus %s: %d subjects, %d scans (%d subjects with several poses hold %d), %.1f s, %.1f MB\n",
                 options->out.c_str(), report.num_subjects, report.num_scans, report.num_multi_pose_subjects,
                 report.num_scans_of_multi_pose_subjects, report.seconds, report.bytes / 1e6);
+    return kExitOk;
+  };
+}
+
+CommandRunner DefineRetarget(CLI::App* command) {
+  struct Options {
+    std::string clip;
+    std::string out;
+    std::string pack;
+    double fps = 30;
+    MakeHumanAttributes attributes;
+    std::string sheet;
+    int sheet_frames = 8;
+  };
+  auto options = std::make_shared<Options>();
+  command->add_option("CLIP", options->clip, "BVH clip (CMU MotionBuilder or 3ds Max joint names)")->required();
+  command->add_option("--out", options->out, "Output folder: model.mbm and poses/<frame>.json")->required();
+  command->add_option("--pack", options->pack, "MakeHuman asset pack (default: the shipped one)");
+  command->add_option("--fps", options->fps, "Frame rate of the output")->capture_default_str();
+  command->add_option("--gender", options->attributes.gender, "Subject: 0 female .. 1 male")->capture_default_str();
+  command->add_option("--height", options->attributes.height, "Subject: 0 .. 1 (0.5 neutral)")->capture_default_str();
+  command->add_option("--weight", options->attributes.weight, "Subject: 0 .. 1")->capture_default_str();
+  command->add_option("--sheet", options->sheet, "Also render frames of the result, side view, into this PNG");
+  command->add_option("--sheet-frames", options->sheet_frames, "Frames on the sheet")->capture_default_str();
+  command->footer(
+      "Retargets a clip onto a MakeHuman subject's cmu_mb skeleton (rest poses aligned, root path\n"
+      "scaled by leg length, soles put on the floor z = 0) and writes one frame JSON per frame.\n"
+      "Example: mocap retarget data/motion/cmu/12_03_walk.bvh --out out/walk --sheet out/walk.png");
+  return [options]() {
+    namespace fs = std::filesystem;
+    if (!(options->fps > 0)) throw InputError("--fps must be positive");
+    if (options->sheet_frames < 1) throw InputError("--sheet-frames must be at least 1");
+    const fs::path pack = options->pack.empty() ? ShippedMakeHumanPack(DataDir()) : fs::path(options->pack);
+    const MakeHumanAssets assets = MakeHumanAssets::ReadPack(pack);
+    const BodyModel model = MakeHumanSubjectModel(assets, assets.ShapedVertices(options->attributes),
+                                                  "MakeHuman subject (no bases) for " + fs::path(options->clip).filename().string());
+    BvhMotion clip = ReadBvh(options->clip);
+    const std::vector<std::string> unmapped = RenameJointsToCmuMotionBuilder(DetectJointNaming(clip), &clip);
+    if (!unmapped.empty()) throw InputError(options->clip + ": joints without a cmu_mb name, e.g. " + unmapped.front());
+    clip = ResampleBvh(clip, options->fps);
+    const BodyShape shape = BodyShape::Mean(model);
+    RetargetedMotion motion = Retarget(clip, RetargetSkeletonOf(model, shape));
+    const double lowered_m = GroundRetargetedMotion(model, shape, &motion);
+    const fs::path out(options->out);
+    WriteBodyModel(model, out / "model.mbm");
+    for (int frame = 0; frame < motion.NumFrames(); ++frame) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "%06d.json", frame);
+      WriteFramePose(model, FramePose{frame, frame / options->fps, shape, RetargetedPose(model, motion, frame)},
+                     out / "poses" / name);
+    }
+    spdlog::info("{} frames at {} fps, root path scaled by {:.4f}, lowered {:.1f} mm onto the floor; wrote {}",
+                 motion.NumFrames(), options->fps, motion.root_scale, 1000 * lowered_m, out.string());
+    if (!options->sheet.empty()) {
+      std::vector<Mesh> meshes;
+      std::vector<std::string> labels;
+      BodyState<double> state(model);
+      const int count = std::min(options->sheet_frames, motion.NumFrames());
+      for (int i = 0; i < count; ++i) {
+        const int frame = i * (motion.NumFrames() - 1) / std::max(1, count - 1);
+        SetPose(model, RetargetedPose(model, motion, frame), &state);
+        meshes.push_back(Mesh{state.Positions(), model.Data().faces});
+        labels.push_back("frame " + std::to_string(frame));
+      }
+      WritePng(RenderSideViews(meshes, labels, 300), options->sheet);
+      spdlog::info("wrote {}", options->sheet);
+    }
     return kExitOk;
   };
 }

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 
+#include <opencv2/imgproc.hpp>
+
+#include "capture/image_util.h"
 #include "core/log.h"
 
 namespace mocap {
@@ -76,6 +79,43 @@ void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions&
   for (const std::vector<int>& face : mesh.faces) {
     for (size_t k = 1; k + 1 < face.size(); ++k) draw_triangle(face[0], face[k], face[k + 1]);
   }
+}
+
+cv::Mat RenderSideViews(const std::vector<Mesh>& meshes, const std::vector<std::string>& labels, int tile_px) {
+  if (meshes.empty() || tile_px < 32) throw std::invalid_argument("RenderSideViews: no meshes or tiny tiles");
+  // One scale for all: the tallest extent plus a margin, the floor 5% above the bottom.
+  double top_m = 0.1;
+  double half_width_m = 0.3;
+  for (const Mesh& mesh : meshes) {
+    top_m = std::max(top_m, mesh.vertices.row(2).maxCoeff());
+    const double centre = 0.5 * (mesh.vertices.row(1).maxCoeff() + mesh.vertices.row(1).minCoeff());
+    half_width_m = std::max(half_width_m, (mesh.vertices.row(1).array() - centre).abs().maxCoeff());
+  }
+  const int width_px = tile_px * 3 / 4;
+  const double metres_per_px = std::max(1.15 * top_m / tile_px, 2.3 * half_width_m / width_px);
+  const double distance_m = 20.0;
+  std::vector<cv::Mat> tiles;
+  for (const Mesh& mesh : meshes) {
+    Camera camera;
+    camera.intrinsics.fx = camera.intrinsics.fy = distance_m / metres_per_px;
+    camera.intrinsics.cx = 0.5 * (width_px - 1);
+    camera.intrinsics.cy = tile_px * 0.95;  // the floor's row
+    camera.intrinsics.width_px = width_px;
+    camera.intrinsics.height_px = tile_px;
+    // Looking along −x from +x: camera x = world y, camera y = world −z, camera z = world −x.
+    Eigen::Matrix3d cam_from_world;
+    cam_from_world << 0, 1, 0, 0, 0, -1, -1, 0, 0;
+    const double centre_y = 0.5 * (mesh.vertices.row(1).maxCoeff() + mesh.vertices.row(1).minCoeff());
+    const Eigen::Vector3d eye(distance_m, centre_y, 0.0);
+    camera.cam_from_world = RigidTransformd::FromMatrix(cam_from_world, -(cam_from_world * eye));
+    cv::Mat tile(tile_px, width_px, CV_8UC3, cv::Scalar(60, 60, 60));
+    cv::Mat depth;
+    RenderMesh(mesh, camera, MeshRenderOptions{}, &tile, &depth, nullptr);
+    const int floor_row = static_cast<int>(std::lround(camera.intrinsics.cy));
+    cv::line(tile, cv::Point(0, floor_row), cv::Point(width_px - 1, floor_row), cv::Scalar(80, 80, 230), 1);
+    tiles.push_back(tile);
+  }
+  return TileImages(tiles, static_cast<int>(tiles.size()), labels);
 }
 
 }  // namespace mocap

@@ -3,6 +3,9 @@
 // triangles (pixel centres inside a triangle), so they can serve as ground-truth silhouettes.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include <opencv2/core.hpp>
 
 #include "core/camera.h"
@@ -25,5 +28,9 @@ struct MeshRenderOptions {
 // between their projected corners.
 void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions& options, cv::Mat* image,
                 cv::Mat* depth_m, cv::Mat* mask);
+
+// A row of tiles (height `tile_px`), one per mesh, each mesh (world coordinates, Z up) seen
+// from the side (from +x, looking along −x) with a shared scale and the floor z = 0 drawn.
+cv::Mat RenderSideViews(const std::vector<Mesh>& meshes, const std::vector<std::string>& labels, int tile_px);
 
 }  // namespace mocap

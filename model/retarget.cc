@@ -217,7 +217,7 @@ double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, Re
     lowest[frame] = height;
   }
   std::sort(lowest.begin(), lowest.end());
-  const double level = lowest[static_cast<size_t>(0.02 * (lowest.size() - 1))];
+  const double level = lowest[static_cast<size_t>(0.25 * (lowest.size() - 1))];
   for (Eigen::Vector3d& root : motion->root_positions_m) root.z() -= level;
   return level;
 }

@@ -70,9 +70,11 @@ std::vector<RigidTransformd> RetargetedBoneTransforms(const RetargetSkeleton& ta
 // The body model pose of a frame retargeted onto RetargetSkeletonOf(model, ...).
 Pose RetargetedPose(const BodyModel& model, const RetargetedMotion& motion, int frame);
 
-// Puts the motion's soles on the floor z = 0: lowers (or raises) the root path by the level the
-// soles of `model` (vertices of bones named *Foot or *Toe*) reach in the lowest 2% of frames,
-// where a foot stands. Returns that correction in metres (positive: the clip was lowered).
+// Puts the motion's soles on the floor z = 0: lowers (or raises) the root path by the first
+// quartile over frames of the lowest sole point of `model` (vertices of bones named *Foot or
+// *Toe*): a foot stands in most frames, while kneeling or flight frames are the few extremes
+// (a subject's leg proportions differ from the source's, so a scaled root path alone leaves
+// the feet a few centimetres off the floor in some poses). Returns that correction in metres (positive: the clip was lowered).
 double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, RetargetedMotion* motion);
 
 }  // namespace mocap

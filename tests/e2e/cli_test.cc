@@ -45,7 +45,7 @@ TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   const RunResult help = RunMocap("--help");
   EXPECT_EQ(help.exit_code, 0);
   for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh", "makehuman-pack",
-                              "makehuman-subject", "synth-scans", "scan-sheet"}) {
+                              "makehuman-subject", "synth-scans", "scan-sheet", "retarget"}) {
     EXPECT_THAT(help.output, HasSubstr(command));
     const RunResult command_help = RunMocap(std::string(command) + " --help");
     EXPECT_EQ(command_help.exit_code, 0) << command;
@@ -96,6 +96,25 @@ TEST(CliTest, ScanCorpusFromTheShippedAssets) {
   const Mesh tall = ReadMesh(dir / "tall.ply");
   EXPECT_NEAR(tall.vertices.row(1).maxCoeff() - tall.vertices.row(1).minCoeff(), 2.39, 0.01);
   EXPECT_EQ(RunMocap("makehuman-subject --age 0.2 --out " + (dir / "child.ply").string()).exit_code, 2);
+}
+
+TEST(CliTest, RetargetWritesFramesThatPoseMeshReads) {
+  const fs::path dir = TestDir("retarget");
+  const std::string clip = std::string(MOCAP_SOURCE_DIR) + "/data/motion/cmu/131_01_start_walk_stop.bvh";
+  const RunResult run = RunMocap("retarget " + clip + " --out " + dir.string() + " --fps 10 --sheet " +
+                                 (dir / "sheet.png").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_THAT(run.output, HasSubstr("83 frames at 10 fps"));
+  EXPECT_TRUE(fs::exists(dir / "poses" / "000082.json"));
+  EXPECT_TRUE(fs::exists(dir / "sheet.png"));
+  const RunResult mesh = RunMocap("pose-mesh --model " + (dir / "model.mbm").string() + " --pose " +
+                                  (dir / "poses" / "000040.json").string() + " --out " + (dir / "f40.ply").string());
+  ASSERT_EQ(mesh.exit_code, 0) << mesh.output;
+  const Mesh posed = ReadMesh(dir / "f40.ply");
+  // Near the floor (mid-stride: a heel lifts a few centimetres), upright along z.
+  EXPECT_NEAR(posed.vertices.row(2).minCoeff(), 0.0, 0.05);
+  EXPECT_GT(posed.vertices.row(2).maxCoeff(), 1.5);
+  EXPECT_EQ(RunMocap("retarget " + (dir / "missing.bvh").string() + " --out " + (dir / "x").string()).exit_code, 2);
 }
 
 TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
