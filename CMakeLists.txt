@@ -26,9 +26,11 @@ target_compile_options(mocap_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshado
                        -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual)
 if(MOCAP_NATIVE)
   add_compile_options(-march=native)
-  # GCC 12 reports false "may be used uninitialized" warnings inside its own AVX-512 intrinsic
-  # headers when Eigen is inlined with them (GCC bug 105593); our code is still checked by -Wall.
-  target_compile_options(mocap_warnings INTERFACE -Wno-maybe-uninitialized)
+  # GCC 12 reports false "may be used uninitialized" and "array subscript partly outside array
+  # bounds" warnings inside its own AVX-512 intrinsic headers when Eigen's fixed-size matrices
+  # are inlined with them (GCC bugs 105593, 106199); the Release build without -march=native
+  # and the sanitizer build still check our code for both.
+  target_compile_options(mocap_warnings INTERFACE -Wno-maybe-uninitialized -Wno-array-bounds)
 endif()
 if(MOCAP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -2,6 +2,7 @@
 
 #include "app/command.h"
 #include "app/corpus_commands.h"
+#include "app/learn_commands.h"
 #include "app/makehuman_commands.h"
 #include "app/model_commands.h"
 
@@ -21,6 +22,8 @@ const std::vector<Command>& Commands() {
       {"synth-scans", "Write a registered-scan corpus of MakeHuman subjects in many poses",
        DefineSynthScans},
       {"scan-sheet", "Render a contact sheet of a scan corpus", DefineScanSheet},
+      {"learn", "Learn the body model from a registered-scan corpus", DefineLearn},
+      {"fit-scan", "Fit a learned model's bone lengths, shape and pose to one scan", DefineFitScan},
       {"retarget", "Retarget a BVH clip onto a MakeHuman subject, one frame JSON per frame",
        DefineRetarget},
   };

@@ -7,6 +7,7 @@ add_library(mocap_model
   bvh.cc
   joint_names.cc
   joint_regressor.cc
+  learning.cc
   makehuman.cc
   makehuman_assets.cc
   makehuman_subject.cc
@@ -16,6 +17,7 @@ add_library(mocap_model
   retarget.cc
   rig.cc
   scan_corpus.cc
+  scan_fit.cc
   synthetic_body.cc
 )
 target_link_libraries(mocap_model

@@ -95,6 +95,18 @@ BodyModel::BodyModel(BodyModelData data) : data_(std::move(data)) {
                                                       std::to_string(index) + ", out of range");
     }
   }
+  for (const auto* regressor : {&data_.head_regressor, &data_.tail_regressor}) {
+    Require(regressor->empty() || static_cast<int>(regressor->size()) == num_bones,
+            "landmark regressors need one entry per bone");
+    for (const auto& list : *regressor) {
+      double sum = 0;
+      for (const auto& [vertex, weight] : list) {
+        Require(vertex >= 0 && vertex < num_vertices && std::isfinite(weight), "landmark regressor out of range");
+        sum += weight;
+      }
+      Require(std::abs(sum - 1) < 1e-6, "landmark regressor weights must sum to 1");
+    }
+  }
   mean_vertices_float_ =
       Eigen::Map<const Eigen::VectorXd>(data_.mean_vertices_m.data(), 3 * num_vertices)
           .cast<float>();

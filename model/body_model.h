@@ -18,6 +18,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -63,6 +64,12 @@ struct BodyModelData {
 
   // Mesh faces, each a list of vertex indices (triangles or quads).
   std::vector<std::vector<int>> faces;
+
+  // Optional landmark regressors: per bone, (vertex, weight) pairs (summing to 1) that give its
+  // head and its tail from any mesh of this topology (a registered scan), for fitting without
+  // landmarks. Empty when the model has none.
+  std::vector<std::vector<std::pair<int, double>>> head_regressor;
+  std::vector<std::vector<std::pair<int, double>>> tail_regressor;
 };
 
 class BodyModel {

@@ -32,6 +32,7 @@ std::vector<uint8_t> Compress(const std::vector<uint8_t>& bytes) {
 }
 
 std::vector<uint8_t> Decompress(const std::vector<uint8_t>& bytes, size_t size, const std::string& what) {
+  if (size == 0) return {};
   std::vector<uint8_t> out(size);
   uLongf out_size = size;
   if (uncompress(out.data(), &out_size, bytes.data(), bytes.size()) != Z_OK || out_size != size) {
@@ -49,7 +50,7 @@ std::vector<uint8_t> AsBytes(const std::vector<Element>& values) {
 template <typename Element>
 std::vector<Element> FromBytes(const std::vector<uint8_t>& bytes) {
   std::vector<Element> values(bytes.size() / sizeof(Element));
-  std::memcpy(values.data(), bytes.data(), values.size() * sizeof(Element));
+  if (!values.empty()) std::memcpy(values.data(), bytes.data(), values.size() * sizeof(Element));
   return values;
 }
 

@@ -56,6 +56,24 @@ void WriteBodyModel(const BodyModel& model, const std::filesystem::path& path) {
   payload["face_sizes_i32"] = Blob(face_sizes.data(), face_sizes.size());
   payload["face_indices_i32"] = Blob(face_indices.data(), face_indices.size());
 
+  // Optional landmark regressors, compressed rows like the weights.
+  for (const auto& [key, regressor] : {std::make_pair(std::string("head_regressor"), &data.head_regressor),
+                                       std::make_pair(std::string("tail_regressor"), &data.tail_regressor)}) {
+    if (regressor->empty()) continue;
+    std::vector<int32_t> offsets = {0}, vertices;
+    std::vector<double> weights;
+    for (const auto& list : *regressor) {
+      for (const auto& [vertex, weight] : list) {
+        vertices.push_back(vertex);
+        weights.push_back(weight);
+      }
+      offsets.push_back(static_cast<int32_t>(vertices.size()));
+    }
+    payload[key] = {{"num_weights", vertices.size()},
+                    {"offsets_i32", Blob(offsets.data(), offsets.size())},
+                    {"vertices_i32", Blob(vertices.data(), vertices.size())},
+                    {"weights_f64", Blob(weights.data(), weights.size())}};
+  }
   WriteContainer(path, kMagic, kBodyModelFormatVersion, payload);
 }
 
@@ -125,6 +143,23 @@ BodyModel ReadBodyModel(const std::filesystem::path& path) {
     next += static_cast<size_t>(size);
   }
   if (next != face_indices.size()) throw InputError(file + ": unused face indices");
+  for (const auto& [key, regressor] : {std::make_pair(std::string("head_regressor"), &data.head_regressor),
+                                       std::make_pair(std::string("tail_regressor"), &data.tail_regressor)}) {
+    if (!payload.contains(key)) continue;
+    const PayloadReader section(payload.at(key), file + ": " + key);
+    const size_t count = section.Count("num_weights", 0, kMaxCount);
+    const auto offsets = section.Vector<int32_t>("offsets_i32", num_bones + 1);
+    const auto vertices = section.Vector<int32_t>("vertices_i32", count);
+    const auto weights = section.Vector<double>("weights_f64", count);
+    for (size_t bone = 0; bone < num_bones; ++bone) {
+      if (offsets[bone] < 0 || offsets[bone] > offsets[bone + 1] || offsets[bone + 1] > static_cast<int32_t>(count)) {
+        throw InputError(file + ": " + key + ": inconsistent offsets");
+      }
+      std::vector<std::pair<int, double>> list;
+      for (int k = offsets[bone]; k < offsets[bone + 1]; ++k) list.emplace_back(vertices[k], weights[k]);
+      regressor->push_back(std::move(list));
+    }
+  }
   try {
     return BodyModel(std::move(data));
   } catch (const std::invalid_argument& error) {

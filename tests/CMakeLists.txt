@@ -32,6 +32,8 @@ mocap_add_test(model makehuman_test LIBS mocap_model)
 mocap_add_test(model bvh_test LIBS mocap_model)
 mocap_add_test(model retarget_test LIBS mocap_model)
 mocap_add_test(model scan_corpus_test LIBS mocap_model)
+mocap_add_test(model scan_fit_test LIBS mocap_model)
+mocap_add_test(model learning_test LIBS mocap_model)
 
 mocap_add_test(e2e cli_test LIBS mocap_model)
 target_compile_definitions(e2e_cli_test PRIVATE MOCAP_BINARY="$<TARGET_FILE:mocap>")

@@ -1,0 +1,100 @@
+// Learning a small model from a small generated corpus (seed Sec. VII) and fitting held-out
+// subjects with it.
+#include "model/learning.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/file_util.h"
+#include "model/mesh_io.h"
+
+namespace mocap {
+namespace {
+
+namespace fs = std::filesystem;
+const fs::path kData = fs::path(MOCAP_SOURCE_DIR) / "data";
+
+const MakeHumanAssets& Assets() {
+  static const MakeHumanAssets assets = MakeHumanAssets::ReadPack(kData / "makehuman" / "makehuman.pack");
+  return assets;
+}
+
+fs::path SmallCorpus() {
+  static const fs::path folder = [] {
+    const fs::path out = fs::path(::testing::TempDir()) / "mocap_learning_corpus";
+    fs::remove_all(out);
+    const std::vector<ScanPose> poses = LoadScanPoses(
+        {kData / "makehuman" / "poses" / "standing02.bvh"},
+        {kData / "motion" / "cmu" / "12_03_walk.bvh", kData / "motion" / "cmu" / "131_03_start_hop_stop.bvh"}, 4);
+    ScanCorpusOptions options;
+    options.num_subjects = 10;
+    options.num_scans = 26;
+    options.num_multi_pose_subjects = 4;
+    options.noise_mm = 0.5;
+    options.seed = 5;
+    WriteScanCorpus(Assets(), poses, options, out, false);
+    return out;
+  }();
+  return folder;
+}
+
+TEST(LearningTest, LearnedModelBeatsItsStartAndFitsHeldOutSubjects) {
+  LearningOptions options;
+  options.rounds = 2;
+  options.num_shape_components = 3;
+  options.holdout_subjects = 2;
+  LearningReport report;
+  const BodyModel model = LearnBodyModel(ReadScanCorpusIndex(SmallCorpus()), MakeHumanLearningRig(Assets()), options, &report);
+  EXPECT_EQ(report.num_subjects, 8);
+  EXPECT_EQ(report.num_holdout_scans, 2);
+  EXPECT_EQ(model.NumShapeComponents(), 3);
+  ASSERT_GE(report.steps.size(), 7u);
+  const double start_mm = report.steps.front().mean_error_mm;   // landmark poses, rig weights
+  const double learned_mm = report.steps[report.steps.size() - 2].mean_error_mm;  // after the last poses
+  std::printf("training error: %.2f mm at the start, %.2f mm learned; held out %.2f mm\n", start_mm, learned_mm,
+              report.holdout_mean_mm);
+  // The learned weights and templates explain the scans far better than MakeHuman's own weights
+  // with landmark poses (measured: 16 mm to 3 mm on a similar corpus).
+  EXPECT_LT(learned_mm, 0.4 * start_mm);
+  EXPECT_LT(learned_mm, 6.0);
+  // Non-negative weights come out non-negative.
+  EXPECT_EQ(report.negative_weight_fraction, 0.0);
+  // Held-out subjects, fitted with no landmarks, with a shape space from only 8 subjects: better
+  // than the starting point of learning on the training scans themselves.
+  EXPECT_LT(report.holdout_mean_mm, start_mm);
+  EXPECT_LT(report.holdout_mean_mm, 20.0);
+}
+
+TEST(LearningTest, BadCorporaAreRejectedBeforeLearning) {
+  const fs::path folder = fs::path(::testing::TempDir()) / "mocap_learning_bad";
+  fs::remove_all(folder);
+  fs::copy(SmallCorpus(), folder, fs::copy_options::recursive);
+  LearningOptions options;
+  options.num_shape_components = 10;  // 10 subjects cannot give 10 components
+  try {
+    LearningReport report;
+    LearnBodyModel(ReadScanCorpusIndex(folder), MakeHumanLearningRig(Assets()), options, &report);
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_THAT(error.what(), ::testing::HasSubstr("cannot give 10 shape components"));
+  }
+  // A scan of another topology.
+  Mesh small;
+  small.vertices = Eigen::Matrix3Xd::Random(3, 10);
+  small.faces = {{0, 1, 2}};
+  WriteMesh(small, folder / "s003" / "p000.ply");
+  options.num_shape_components = 2;
+  try {
+    LearningReport report;
+    LearnBodyModel(ReadScanCorpusIndex(folder), MakeHumanLearningRig(Assets()), options, &report);
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_THAT(error.what(), ::testing::HasSubstr("s003/p000.ply: 10 vertices"));
+  }
+  fs::remove(folder / "s003" / "p000.ply");
+  EXPECT_THROW(ReadScanCorpusIndex(folder), InputError);  // a listed scan is missing
+}
+
+}  // namespace
+}  // namespace mocap
