@@ -45,7 +45,7 @@ TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   const RunResult help = RunMocap("--help");
   EXPECT_EQ(help.exit_code, 0);
   for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh", "makehuman-pack",
-                              "makehuman-subject", "synth-scans", "scan-sheet", "retarget"}) {
+                              "makehuman-subject", "synth-scans", "scan-sheet", "retarget", "learn", "fit-scan"}) {
     EXPECT_THAT(help.output, HasSubstr(command));
     const RunResult command_help = RunMocap(std::string(command) + " --help");
     EXPECT_EQ(command_help.exit_code, 0) << command;
@@ -90,6 +90,21 @@ TEST(CliTest, ScanCorpusFromTheShippedAssets) {
   const RunResult sheet = RunMocap("scan-sheet " + corpus + " --out " + (dir / "sheet.png").string());
   ASSERT_EQ(sheet.exit_code, 0) << sheet.output;
   EXPECT_GT(fs::file_size(dir / "sheet.png"), 10000u);
+
+  // Learning from it (a tiny model) and fitting one of its scans with no landmarks.
+  const std::string model = (dir / "model.mbm").string();
+  const RunResult learn = RunMocap("learn --corpus " + corpus + " --out " + model + " --components 1 --rounds 1");
+  ASSERT_EQ(learn.exit_code, 0) << learn.output;
+  EXPECT_THAT(learn.output, HasSubstr("fit-scan on training scans: mean"));
+  EXPECT_TRUE(fs::exists(model + ".report.json"));
+  const RunResult fit = RunMocap("fit-scan --model " + model + " --scan " + corpus + "/s001/p000.ply --json " +
+                                 (dir / "fit.json").string() + " --out " + (dir / "fit.ply").string());
+  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  const std::string fit_json = ReadFileToString(dir / "fit.json");
+  EXPECT_THAT(fit_json, HasSubstr("\"mean_error_mm\""));
+  EXPECT_EQ(ReadMesh(dir / "fit.ply").vertices.cols(), 13380);
+  EXPECT_EQ(RunMocap("fit-scan --model " + model + " --scan " + (dir / "missing.ply").string()).exit_code, 2);
+  EXPECT_EQ(RunMocap("learn --corpus " + corpus + " --out " + model + " --components 5").exit_code, 2);
 
   const RunResult subject = RunMocap("makehuman-subject --height 1 --out " + (dir / "tall.ply").string());
   ASSERT_EQ(subject.exit_code, 0) << subject.output;
