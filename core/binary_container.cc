@@ -117,4 +117,68 @@ const std::vector<uint8_t>& PayloadReader::Bytes(const std::string& key) const {
   return value.get_binary();
 }
 
+void WritePolygons(const std::vector<std::vector<int>>& polygons, const std::string& prefix, nlohmann::json* payload) {
+  std::vector<int32_t> sizes, indices;
+  for (const std::vector<int>& polygon : polygons) {
+    sizes.push_back(static_cast<int32_t>(polygon.size()));
+    indices.insert(indices.end(), polygon.begin(), polygon.end());
+  }
+  (*payload)["num_" + prefix + "s"] = sizes.size();
+  (*payload)["num_" + prefix + "_indices"] = indices.size();
+  (*payload)[prefix + "_sizes_i32"] = Blob(sizes.data(), sizes.size());
+  (*payload)[prefix + "_indices_i32"] = Blob(indices.data(), indices.size());
+}
+
+std::vector<std::vector<int>> ReadPolygons(const PayloadReader& reader, const std::string& prefix) {
+  constexpr int64_t kMaxCount = int64_t{1} << 31;
+  const auto sizes = reader.Vector<int32_t>(prefix + "_sizes_i32", reader.Count("num_" + prefix + "s", 0, kMaxCount));
+  const auto indices =
+      reader.Vector<int32_t>(prefix + "_indices_i32", reader.Count("num_" + prefix + "_indices", 0, kMaxCount));
+  std::vector<std::vector<int>> polygons;
+  size_t next = 0;
+  for (int32_t size : sizes) {
+    if (size < 3 || next + static_cast<size_t>(size) > indices.size()) {
+      throw InputError(reader.File() + ": " + prefix + " sizes do not match the " + prefix + " index array");
+    }
+    polygons.emplace_back(indices.begin() + static_cast<std::ptrdiff_t>(next),
+                          indices.begin() + static_cast<std::ptrdiff_t>(next + size));
+    next += static_cast<size_t>(size);
+  }
+  if (next != indices.size()) throw InputError(reader.File() + ": unused " + prefix + " indices");
+  return polygons;
+}
+
+nlohmann::json SparseRowsPayload(const std::vector<std::vector<std::pair<int, double>>>& rows) {
+  std::vector<int32_t> offsets = {0}, vertices;
+  std::vector<double> weights;
+  for (const auto& row : rows) {
+    for (const auto& [vertex, weight] : row) {
+      vertices.push_back(vertex);
+      weights.push_back(weight);
+    }
+    offsets.push_back(static_cast<int32_t>(vertices.size()));
+  }
+  return {{"num_weights", vertices.size()},
+          {"offsets_i32", Blob(offsets.data(), offsets.size())},
+          {"vertices_i32", Blob(vertices.data(), vertices.size())},
+          {"weights_f64", Blob(weights.data(), weights.size())}};
+}
+
+std::vector<std::vector<std::pair<int, double>>> ReadSparseRows(const PayloadReader& reader, size_t num_rows) {
+  const size_t count = reader.Count("num_weights", 0, int64_t{1} << 31);
+  const auto offsets = reader.Vector<int32_t>("offsets_i32", num_rows + 1);
+  const auto vertices = reader.Vector<int32_t>("vertices_i32", count);
+  const auto weights = reader.Vector<double>("weights_f64", count);
+  std::vector<std::vector<std::pair<int, double>>> rows;
+  for (size_t row = 0; row < num_rows; ++row) {
+    if (offsets[row] < 0 || offsets[row] > offsets[row + 1] || offsets[row + 1] > static_cast<int32_t>(count)) {
+      throw InputError(reader.File() + ": inconsistent row offsets");
+    }
+    std::vector<std::pair<int, double>> entries;
+    for (int k = offsets[row]; k < offsets[row + 1]; ++k) entries.emplace_back(vertices[k], weights[k]);
+    rows.push_back(std::move(entries));
+  }
+  return rows;
+}
+
 }  // namespace mocap

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -78,5 +79,15 @@ class PayloadReader {
   const nlohmann::json& payload_;
   std::string file_;
 };
+
+// Polygon lists as two blobs: "<prefix>_sizes_i32" and "<prefix>_indices_i32", with counts
+// "num_<prefix>s" and "num_<prefix>_indices" (e.g. prefix "face").
+void WritePolygons(const std::vector<std::vector<int>>& polygons, const std::string& prefix, nlohmann::json* payload);
+std::vector<std::vector<int>> ReadPolygons(const PayloadReader& reader, const std::string& prefix);
+
+// Sparse rows of (index, weight) pairs as a map {num_weights, offsets_i32, vertices_i32,
+// weights_f64} (compressed rows; skinning-style weights and regressors).
+nlohmann::json SparseRowsPayload(const std::vector<std::vector<std::pair<int, double>>>& rows);
+std::vector<std::vector<std::pair<int, double>>> ReadSparseRows(const PayloadReader& reader, size_t num_rows);
 
 }  // namespace mocap

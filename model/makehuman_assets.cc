@@ -155,15 +155,7 @@ void MakeHumanAssets::WritePack(const fs::path& path) const {
   payload["source"] = "MakeHuman CC0 assets (base mesh hm08, targets, cmu_mb and default rigs)";
   payload["units"] = "m";
   payload["base_vertices_m"] = Blob(base_.vertices_m.data(), base_.vertices_m.size());
-  std::vector<int32_t> face_sizes, face_indices;
-  for (const auto& face : base_.body_faces) {
-    face_sizes.push_back(static_cast<int32_t>(face.size()));
-    face_indices.insert(face_indices.end(), face.begin(), face.end());
-  }
-  payload["num_faces"] = face_sizes.size();
-  payload["num_face_indices"] = face_indices.size();
-  payload["face_sizes_i32"] = Blob(face_sizes.data(), face_sizes.size());
-  payload["face_indices_i32"] = Blob(face_indices.data(), face_indices.size());
+  WritePolygons(base_.body_faces, "face", &payload);
   payload["mirror_i32"] = Blob(mirror_.data(), mirror_.size());
   payload["cmu_rig"] = CompressedText(cmu_rig_text_);
   payload["cmu_weights"] = CompressedText(cmu_weights_text_);
@@ -193,21 +185,8 @@ void MakeHumanAssets::WritePack(const fs::path& path) const {
   }
   payload["targets"] = targets;
 
-  nlohmann::json regressor = nlohmann::json::object();
+  nlohmann::json regressor = SparseRowsPayload(regressor_.weights);
   regressor["joint_names"] = regressor_.joint_names;
-  std::vector<int32_t> offsets = {0}, vertices;
-  std::vector<double> weights;
-  for (const auto& list : regressor_.weights) {
-    for (const auto& [vertex, weight] : list) {
-      vertices.push_back(vertex);
-      weights.push_back(weight);
-    }
-    offsets.push_back(static_cast<int32_t>(vertices.size()));
-  }
-  regressor["num_weights"] = vertices.size();
-  regressor["offsets_i32"] = Blob(offsets.data(), offsets.size());
-  regressor["vertices_i32"] = Blob(vertices.data(), vertices.size());
-  regressor["weights_f64"] = Blob(weights.data(), weights.size());
   payload["joint_regressor"] = regressor;
   WriteContainer(path, kMagic, kPackVersion, payload);
 }
@@ -220,14 +199,7 @@ MakeHumanAssets MakeHumanAssets::ReadPack(const fs::path& path) {
   try {
     assets.base_.vertices_m.resize(3, kMakeHumanAllVertices);
     reader.Array("base_vertices_m", 3 * kMakeHumanAllVertices, assets.base_.vertices_m.data());
-    const auto face_sizes = reader.Vector<int32_t>("face_sizes_i32", reader.Count("num_faces", 1, 1 << 24));
-    const auto face_indices = reader.Vector<int32_t>("face_indices_i32", reader.Count("num_face_indices", 1, 1 << 26));
-    size_t next = 0;
-    for (int32_t size : face_sizes) {
-      if (size < 3 || next + size > face_indices.size()) throw InputError(file + ": inconsistent faces");
-      assets.base_.body_faces.emplace_back(face_indices.begin() + next, face_indices.begin() + next + size);
-      next += size;
-    }
+    assets.base_.body_faces = ReadPolygons(reader, "face");
     assets.mirror_ = reader.Vector<int>("mirror_i32", kMakeHumanBodyVertices);
     assets.cmu_rig_text_ = DecompressedText(reader, "cmu_rig");
     assets.cmu_weights_text_ = DecompressedText(reader, "cmu_weights");
@@ -262,19 +234,7 @@ MakeHumanAssets MakeHumanAssets::ReadPack(const fs::path& path) {
     }
     const PayloadReader regressor(reader.Field("joint_regressor"), file + ": joint_regressor");
     assets.regressor_.joint_names = regressor.Field("joint_names").get<std::vector<std::string>>();
-    const size_t num_joints = assets.regressor_.joint_names.size();
-    const size_t num_weights = regressor.Count("num_weights", 0, 1 << 24);
-    const auto offsets = regressor.Vector<int32_t>("offsets_i32", num_joints + 1);
-    const auto vertices = regressor.Vector<int32_t>("vertices_i32", num_weights);
-    const auto weights = regressor.Vector<double>("weights_f64", num_weights);
-    for (size_t joint = 0; joint < num_joints; ++joint) {
-      if (offsets[joint] < 0 || offsets[joint] > offsets[joint + 1] || offsets[joint + 1] > static_cast<int32_t>(num_weights)) {
-        throw InputError(file + ": joint_regressor: inconsistent offsets");
-      }
-      std::vector<std::pair<int, double>> list;
-      for (int k = offsets[joint]; k < offsets[joint + 1]; ++k) list.emplace_back(vertices[k], weights[k]);
-      assets.regressor_.weights.push_back(std::move(list));
-    }
+    assets.regressor_.weights = ReadSparseRows(regressor, assets.regressor_.joint_names.size());
     assets.regressor_.CheckFor(kMakeHumanBodyVertices);
   } catch (const nlohmann::json::exception& error) {
     throw InputError(file + ": malformed pack (" + error.what() + ")");

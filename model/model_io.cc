@@ -45,35 +45,11 @@ void WriteBodyModel(const BodyModel& model, const std::filesystem::path& path) {
   payload["weight_offsets_i32"] = Blob(data.weight_offsets.data(), data.weight_offsets.size());
   payload["weight_bones_i32"] = Blob(data.weight_bones.data(), data.weight_bones.size());
   payload["weight_values_f32"] = Blob(data.weight_values.data(), data.weight_values.size());
-  std::vector<int32_t> face_sizes;
-  std::vector<int32_t> face_indices;
-  for (const std::vector<int>& face : data.faces) {
-    face_sizes.push_back(static_cast<int32_t>(face.size()));
-    face_indices.insert(face_indices.end(), face.begin(), face.end());
-  }
-  payload["num_faces"] = face_sizes.size();
-  payload["num_face_indices"] = face_indices.size();
-  payload["face_sizes_i32"] = Blob(face_sizes.data(), face_sizes.size());
-  payload["face_indices_i32"] = Blob(face_indices.data(), face_indices.size());
+  WritePolygons(data.faces, "face", &payload);
 
   // Optional landmark regressors, compressed rows like the weights.
-  for (const auto& [key, regressor] : {std::make_pair(std::string("head_regressor"), &data.head_regressor),
-                                       std::make_pair(std::string("tail_regressor"), &data.tail_regressor)}) {
-    if (regressor->empty()) continue;
-    std::vector<int32_t> offsets = {0}, vertices;
-    std::vector<double> weights;
-    for (const auto& list : *regressor) {
-      for (const auto& [vertex, weight] : list) {
-        vertices.push_back(vertex);
-        weights.push_back(weight);
-      }
-      offsets.push_back(static_cast<int32_t>(vertices.size()));
-    }
-    payload[key] = {{"num_weights", vertices.size()},
-                    {"offsets_i32", Blob(offsets.data(), offsets.size())},
-                    {"vertices_i32", Blob(vertices.data(), vertices.size())},
-                    {"weights_f64", Blob(weights.data(), weights.size())}};
-  }
+  if (!data.head_regressor.empty()) payload["head_regressor"] = SparseRowsPayload(data.head_regressor);
+  if (!data.tail_regressor.empty()) payload["tail_regressor"] = SparseRowsPayload(data.tail_regressor);
   WriteContainer(path, kMagic, kBodyModelFormatVersion, payload);
 }
 
@@ -87,8 +63,6 @@ BodyModel ReadBodyModel(const std::filesystem::path& path) {
   const size_t num_vertices = reader.Count("num_vertices", 1, kMaxCount / 3);
   const size_t num_components = reader.Count("num_shape_components", 0, 10000);
   const size_t num_weights = reader.Count("num_weights", 1, kMaxCount);
-  const size_t num_faces = reader.Count("num_faces", 0, kMaxCount);
-  const size_t num_face_indices = reader.Count("num_face_indices", 0, kMaxCount);
 
   BodyModelData data;
   data.name = reader.String("name");
@@ -130,35 +104,10 @@ BodyModel ReadBodyModel(const std::filesystem::path& path) {
   data.weight_offsets = reader.Vector<int32_t>("weight_offsets_i32", num_vertices + 1);
   data.weight_bones = reader.Vector<int32_t>("weight_bones_i32", num_weights);
   data.weight_values = reader.Vector<float>("weight_values_f32", num_weights);
-  const std::vector<int32_t> face_sizes = reader.Vector<int32_t>("face_sizes_i32", num_faces);
-  const std::vector<int32_t> face_indices =
-      reader.Vector<int32_t>("face_indices_i32", num_face_indices);
-  size_t next = 0;
-  for (int32_t size : face_sizes) {
-    if (size < 3 || next + static_cast<size_t>(size) > face_indices.size()) {
-      throw InputError(file + ": face sizes do not match the face index array");
-    }
-    data.faces.emplace_back(face_indices.begin() + static_cast<std::ptrdiff_t>(next),
-                            face_indices.begin() + static_cast<std::ptrdiff_t>(next + size));
-    next += static_cast<size_t>(size);
-  }
-  if (next != face_indices.size()) throw InputError(file + ": unused face indices");
+  data.faces = ReadPolygons(reader, "face");
   for (const auto& [key, regressor] : {std::make_pair(std::string("head_regressor"), &data.head_regressor),
                                        std::make_pair(std::string("tail_regressor"), &data.tail_regressor)}) {
-    if (!payload.contains(key)) continue;
-    const PayloadReader section(payload.at(key), file + ": " + key);
-    const size_t count = section.Count("num_weights", 0, kMaxCount);
-    const auto offsets = section.Vector<int32_t>("offsets_i32", num_bones + 1);
-    const auto vertices = section.Vector<int32_t>("vertices_i32", count);
-    const auto weights = section.Vector<double>("weights_f64", count);
-    for (size_t bone = 0; bone < num_bones; ++bone) {
-      if (offsets[bone] < 0 || offsets[bone] > offsets[bone + 1] || offsets[bone + 1] > static_cast<int32_t>(count)) {
-        throw InputError(file + ": " + key + ": inconsistent offsets");
-      }
-      std::vector<std::pair<int, double>> list;
-      for (int k = offsets[bone]; k < offsets[bone + 1]; ++k) list.emplace_back(vertices[k], weights[k]);
-      regressor->push_back(std::move(list));
-    }
+    if (payload.contains(key)) *regressor = ReadSparseRows(PayloadReader(payload.at(key), file + ": " + key), num_bones);
   }
   try {
     return BodyModel(std::move(data));
