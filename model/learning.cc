@@ -23,6 +23,11 @@ namespace {
 using Matrix34 = Eigen::Matrix<double, 3, 4>;
 using WeightRows = std::vector<std::vector<std::pair<int, double>>>;
 
+// FitScan: rounds of pose, then lengths and shape; prior weights per vertex (m² per unit²).
+constexpr int kScanFitRounds = 4;
+constexpr double kLengthPrior = 1e-2;
+constexpr double kShapePrior = 1e-6;
+
 double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -248,32 +253,41 @@ ScanFit FitScan(const BodyModel& model, const Eigen::Matrix3Xd& scan_m, const Po
     return Eigen::Matrix3Xd(Eigen::Map<const Eigen::Matrix3Xd>(flat.data(), 3, model.NumVertices()));
   };
   fit.pose = FitPoseToJoints(model, fit.shape.bone_lengths_m, heads, tails, options, nullptr);
+  // Alternation: the pose by BFGS given the body, then bone lengths and shape together by linear
+  // least squares given the pose's skinning transforms. The lengths are held near the regressed
+  // ones by a prior (the surface alone does not see every bone, e.g. the hip offsets), the shape
+  // by a weak unit-Gaussian prior.
+  const Eigen::VectorXd regressed_lengths = fit.shape.bone_lengths_m;
+  const int num_bones = model.NumBones();
   const int num_components = model.NumShapeComponents();
-  for (int iteration = 0; iteration < 3; ++iteration) {
+  const int unknowns = num_bones + num_components;
+  const double vertices = model.NumVertices();
+  for (int iteration = 0; iteration < kScanFitRounds; ++iteration) {
     FitPoseToMesh(model, fit.shape.bone_lengths_m, make_template(), scan_m, options, &fit.pose);
-    if (num_components == 0) break;
-    // Shape given the pose: linear least squares in β with a weak unit-Gaussian prior.
     const std::vector<Matrix34> transforms = SkinningTransformsOf(model, fit.shape.bone_lengths_m, fit.pose);
-    BodyShape no_shape = fit.shape;
-    no_shape.shape.setZero();
-    const BodyShape saved = fit.shape;
-    fit.shape = no_shape;
-    const Eigen::Matrix3Xd base = make_template();
-    fit.shape = saved;
-    Eigen::MatrixXd normal = 1e-6 * Eigen::MatrixXd::Identity(num_components, num_components) * model.NumVertices();
-    Eigen::VectorXd right = Eigen::VectorXd::Zero(num_components);
+    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(unknowns, unknowns);
+    Eigen::VectorXd right = Eigen::VectorXd::Zero(unknowns);
+    normal.diagonal().head(num_bones).setConstant(kLengthPrior * vertices);
+    right.head(num_bones) = kLengthPrior * vertices * (regressed_lengths - data.mean_bone_lengths_m);
+    normal.diagonal().tail(num_components).setConstant(kShapePrior * vertices);
+    Eigen::MatrixXd columns(3, unknowns);
     for (int v = 0; v < model.NumVertices(); ++v) {
       Matrix34 blended = Matrix34::Zero();
       for (int k = data.weight_offsets[v]; k < data.weight_offsets[v + 1]; ++k) {
         blended += static_cast<double>(data.weight_values[k]) * transforms[data.weight_bones[k]];
       }
       const Eigen::Matrix3d linear = blended.leftCols<3>();
-      const Eigen::MatrixXd columns = linear * data.shape_basis.middleRows(3 * v, 3).cast<double>();
-      const Eigen::Vector3d target = scan_m.col(v) - blended.col(3) - linear * base.col(v);
+      columns.leftCols(num_bones) = linear * data.length_basis.middleRows(3 * v, 3).cast<double>();
+      if (num_components > 0) {
+        columns.rightCols(num_components) = linear * data.shape_basis.middleRows(3 * v, 3).cast<double>();
+      }
+      const Eigen::Vector3d target = scan_m.col(v) - blended.col(3) - linear * data.mean_vertices_m.col(v);
       normal.noalias() += columns.transpose() * columns;
       right.noalias() += columns.transpose() * target;
     }
-    fit.shape.shape = normal.ldlt().solve(right);
+    const Eigen::VectorXd solution = normal.ldlt().solve(right);
+    fit.shape.bone_lengths_m = data.mean_bone_lengths_m + solution.head(num_bones);
+    fit.shape.shape = solution.tail(num_components);
   }
   FitPoseToMesh(model, fit.shape.bone_lengths_m, make_template(), scan_m, options, &fit.pose);
   fit.fitted_m = SkinTemplate(model, fit.shape.bone_lengths_m, make_template(), fit.pose);

@@ -105,8 +105,9 @@ struct ScanFit {
 };
 
 // Fits bone lengths, shape and pose of a learned model (with landmark regressors) to a scan of
-// its topology: lengths from the regressed bones, pose from landmarks then vertices, shape by
-// least squares, alternating. Throws InputError when the scan's vertex count differs or the
+// its topology: lengths from the regressed bones, pose from landmarks then vertices, then
+// alternating the pose (BFGS) with lengths and shape together (linear least squares, the
+// lengths held near the regressed ones). Throws InputError when the scan's vertex count differs or the
 // model has no landmark regressors.
 ScanFit FitScan(const BodyModel& model, const Eigen::Matrix3Xd& scan_m, const PoseFitOptions& options);
 
