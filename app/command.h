@@ -37,3 +37,15 @@ std::string DataDir();
 std::string ConfigDir();
 
 }  // namespace mocap::app
+
+namespace mocap {
+class BodyModel;
+}
+
+namespace mocap::app {
+
+// The model a command uses: the named file, else the shipped default (data/models/default.mbm).
+// Throws InputError when the file is missing or malformed.
+BodyModel LoadModel(const std::string& path);
+
+}  // namespace mocap::app

@@ -1,10 +1,14 @@
 #include <cstdlib>
+#include <filesystem>
 
 #include "app/command.h"
 #include "app/corpus_commands.h"
 #include "app/learn_commands.h"
 #include "app/makehuman_commands.h"
 #include "app/model_commands.h"
+#include "app/render_commands.h"
+#include "core/error.h"
+#include "model/model_io.h"
 
 namespace mocap::app {
 
@@ -26,6 +30,8 @@ const std::vector<Command>& Commands() {
       {"fit-scan", "Fit a learned model's bone lengths, shape and pose to one scan", DefineFitScan},
       {"retarget", "Retarget a BVH clip onto a MakeHuman subject, one frame JSON per frame",
        DefineRetarget},
+      {"render", "Render a synthetic multi-view sequence with ground truth", DefineRender},
+      {"eval", "Score a track against a sequence's ground truth", DefineEval},
   };
   return commands;
 }
@@ -33,6 +39,16 @@ const std::vector<Command>& Commands() {
 std::string DataDir() {
   const char* path = std::getenv("MOCAP_DATA_DIR");
   return path != nullptr ? path : MOCAP_DEFAULT_DATA_DIR;
+}
+
+BodyModel LoadModel(const std::string& path) {
+  if (!path.empty()) return ReadBodyModel(path);
+  const std::filesystem::path shipped = std::filesystem::path(DataDir()) / "models" / "default.mbm";
+  if (!std::filesystem::exists(shipped)) {
+    throw InputError("no model named and the shipped default " + shipped.string() +
+                     " is missing (scripts/learn_default_model.sh makes it)");
+  }
+  return ReadBodyModel(shipped);
 }
 
 std::string ConfigDir() {

@@ -16,6 +16,7 @@
 #include "model/pose_io.h"
 #include "model/retarget.h"
 #include "capture/image_util.h"
+#include "capture/sequence.h"
 #include "capture/mesh_render.h"
 #include "model/pose.h"
 #include "model/model_io.h"
@@ -223,31 +224,25 @@ CommandRunner DefineRetarget(CLI::App* command) {
     const MakeHumanAssets assets = MakeHumanAssets::ReadPack(pack);
     const BodyModel model = MakeHumanSubjectModel(assets, assets.ShapedVertices(options->attributes),
                                                   "MakeHuman subject (no bases) for " + fs::path(options->clip).filename().string());
-    BvhMotion clip = ReadBvh(options->clip);
-    const std::vector<std::string> unmapped = RenameJointsToCmuMotionBuilder(DetectJointNaming(clip), &clip);
-    if (!unmapped.empty()) throw InputError(options->clip + ": joints without a cmu_mb name, e.g. " + unmapped.front());
-    clip = ResampleBvh(clip, options->fps);
     const BodyShape shape = BodyShape::Mean(model);
-    RetargetedMotion motion = Retarget(clip, RetargetSkeletonOf(model, shape));
-    const double lowered_m = GroundRetargetedMotion(model, shape, &motion);
+    const RetargetedClip clip = RetargetClipFile(options->clip, model, shape, options->fps);
     const fs::path out(options->out);
     WriteBodyModel(model, out / "model.mbm");
-    for (int frame = 0; frame < motion.NumFrames(); ++frame) {
-      char name[32];
-      std::snprintf(name, sizeof(name), "%06d.json", frame);
-      WriteFramePose(model, FramePose{frame, frame / options->fps, shape, RetargetedPose(model, motion, frame)},
-                     out / "poses" / name);
+    const int num_frames = static_cast<int>(clip.poses.size());
+    for (int frame = 0; frame < num_frames; ++frame) {
+      WriteFramePose(model, FramePose{frame, frame / options->fps, shape, clip.poses[frame]},
+                     out / "poses" / FrameFileName(frame, "json"));
     }
     spdlog::info("{} frames at {} fps, root path scaled by {:.4f}, lowered {:.1f} mm onto the floor; wrote {}",
-                 motion.NumFrames(), options->fps, motion.root_scale, 1000 * lowered_m, out.string());
+                 num_frames, options->fps, clip.root_scale, 1000 * clip.lowered_m, out.string());
     if (!options->sheet.empty()) {
       std::vector<Mesh> meshes;
       std::vector<std::string> labels;
       BodyState<double> state(model);
-      const int count = std::min(options->sheet_frames, motion.NumFrames());
+      const int count = std::min(options->sheet_frames, num_frames);
       for (int i = 0; i < count; ++i) {
-        const int frame = i * (motion.NumFrames() - 1) / std::max(1, count - 1);
-        SetPose(model, RetargetedPose(model, motion, frame), &state);
+        const int frame = i * (num_frames - 1) / std::max(1, count - 1);
+        SetPose(model, clip.poses[frame], &state);
         meshes.push_back(Mesh{state.Positions(), model.Data().faces});
         labels.push_back("frame " + std::to_string(frame));
       }

@@ -20,17 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The model a command uses: the named file, else the shipped default, else (until a learned
-// model ships) the procedural humanoid, said so in the log.
-BodyModel LoadModelOrDefault(const std::string& path) {
-  if (!path.empty()) return ReadBodyModel(path);
-  const fs::path shipped = fs::path(DataDir()) / "models" / "default.mbm";
-  if (fs::exists(shipped)) return ReadBodyModel(shipped);
-  spdlog::warn("no learned body model at {}; using the procedural synthetic humanoid",
-               shipped.string());
-  return MakeSyntheticBody(SyntheticBodyOptions{});
-}
-
 // The posed mesh of a shape and pose, with the model's faces.
 Mesh PosedMesh(const BodyModel& model, const BodyShape& shape, const Pose& pose) {
   BodyState<double> state(model);
@@ -64,7 +53,7 @@ CommandRunner DefineDemo(CLI::App* command) {
     const fs::path out(options->out);
     const fs::path pose_path =
         options->pose.empty() ? fs::path(DataDir()) / "demo" / "stride.json" : fs::path(options->pose);
-    const BodyModel model = LoadModelOrDefault(options->model);
+    const BodyModel model = LoadModel(options->model);
     const FramePose frame_pose = ReadFramePose(model, pose_path);
     frame_pose.shape.CheckFor(model);
 
@@ -170,7 +159,7 @@ CommandRunner DefinePoseMesh(CLI::App* command) {
       ->required();
   command->footer("Example: mocap pose-mesh --pose out/track/poses/000012.json --out frame12.ply");
   return [options]() {
-    const BodyModel model = LoadModelOrDefault(options->model);
+    const BodyModel model = LoadModel(options->model);
     const FramePose frame_pose = ReadFramePose(model, options->pose);
     WriteMesh(PosedMesh(model, frame_pose.shape, frame_pose.pose), options->out);
     spdlog::info("wrote {}", options->out);

@@ -2,3 +2,6 @@
 find_package(benchmark REQUIRED)
 add_executable(skinning_bench skinning_bench.cc)
 target_link_libraries(skinning_bench PRIVATE mocap_model mocap_warnings benchmark::benchmark)
+add_executable(render_bench render_bench.cc)
+target_link_libraries(render_bench PRIVATE mocap_capture mocap_warnings benchmark::benchmark)
+target_compile_definitions(render_bench PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")

@@ -1,9 +1,15 @@
-# mocap_capture: frame sources, synchronisation, calibration import, silhouettes, and the
-# software rasteriser that draws meshes into images.
+# mocap_capture: frame sources, synchronisation, calibration import, silhouettes, the software
+# rasteriser that draws meshes into images, and synthetic sequences rendered with it.
 add_library(mocap_capture
+  camera_rig.cc
+  contact_sheet.cc
   image_util.cc
+  mask_noise.cc
+  plot.cc
   mesh_render.cc
+  sequence.cc
+  sequence_render.cc
 )
 target_link_libraries(mocap_capture
-  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs
+  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
   PRIVATE mocap_warnings)

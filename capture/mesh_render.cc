@@ -40,7 +40,10 @@ void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions&
     in_image[v] = in_camera[v].z() > 1e-6 ? ProjectToImage(camera.intrinsics, in_camera[v]) : Eigen::Vector2d(-1e9, -1e9);
   }
 
-  auto draw_triangle = [&](int a, int b, int c) {
+  if (!options.face_colors_bgr.empty() && options.face_colors_bgr.size() != mesh.faces.size()) {
+    throw std::invalid_argument("RenderMesh: face_colors_bgr must have one colour per face");
+  }
+  auto draw_triangle = [&](int a, int b, int c, const cv::Vec3f& base) {
     if (in_camera[a].z() <= 1e-6 || in_camera[b].z() <= 1e-6 || in_camera[c].z() <= 1e-6) return;
     const Eigen::Vector2d& pa = in_image[a];
     const Eigen::Vector2d& pb = in_image[b];
@@ -51,9 +54,8 @@ void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions&
     const Eigen::Vector3d normal = (in_camera[b] - in_camera[a]).cross(in_camera[c] - in_camera[a]).normalized();
     const Eigen::Vector3d centre = (in_camera[a] + in_camera[b] + in_camera[c]).normalized();
     const double shade = options.ambient + (1 - options.ambient) * std::abs(normal.dot(centre));
-    const cv::Vec3b color(cv::saturate_cast<uchar>(options.color_bgr[0] * shade),
-                          cv::saturate_cast<uchar>(options.color_bgr[1] * shade),
-                          cv::saturate_cast<uchar>(options.color_bgr[2] * shade));
+    const cv::Vec3b color(cv::saturate_cast<uchar>(base[0] * shade), cv::saturate_cast<uchar>(base[1] * shade),
+                          cv::saturate_cast<uchar>(base[2] * shade));
     const int x_min = std::max(0, static_cast<int>(std::ceil(std::min({pa.x(), pb.x(), pc.x()}))));
     const int x_max = std::min(width - 1, static_cast<int>(std::floor(std::max({pa.x(), pb.x(), pc.x()}))));
     const int y_min = std::max(0, static_cast<int>(std::ceil(std::min({pa.y(), pb.y(), pc.y()}))));
@@ -76,8 +78,10 @@ void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions&
       }
     }
   };
-  for (const std::vector<int>& face : mesh.faces) {
-    for (size_t k = 1; k + 1 < face.size(); ++k) draw_triangle(face[0], face[k], face[k + 1]);
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const std::vector<int>& face = mesh.faces[f];
+    const cv::Vec3f& base = options.face_colors_bgr.empty() ? options.color_bgr : options.face_colors_bgr[f];
+    for (size_t k = 1; k + 1 < face.size(); ++k) draw_triangle(face[0], face[k], face[k + 1], base);
   }
 }
 

@@ -16,6 +16,8 @@ namespace mocap {
 struct MeshRenderOptions {
   // Surface colour (BGR, 0..255) before shading.
   cv::Vec3f color_bgr = cv::Vec3f(170, 190, 220);
+  // Per face colours (BGR) in the mesh's face order, overriding color_bgr; empty: none.
+  std::vector<cv::Vec3f> face_colors_bgr;
   // Fraction of light that reaches faces turned away from the light.
   double ambient = 0.25;
   bool Check() const;  // logs each violated constraint and returns false

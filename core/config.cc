@@ -44,6 +44,16 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
   return ParseJson(ReadFileToString(path), path.string());
 }
 
+Eigen::Vector3d ReadJsonPoint(const nlohmann::json& value, const std::string& where) {
+  if (!value.is_array() || value.size() != 3 || !value[0].is_number() || !value[1].is_number() ||
+      !value[2].is_number()) {
+    throw InputError(where + ": expected [x, y, z]");
+  }
+  const Eigen::Vector3d point(value[0].get<double>(), value[1].get<double>(), value[2].get<double>());
+  if (!point.allFinite()) throw InputError(where + ": non-finite coordinate");
+  return point;
+}
+
 JsonObjectReader::JsonObjectReader(const nlohmann::json& object, std::string context)
     : object_(object), context_(std::move(context)) {
   if (!object_.is_object()) {

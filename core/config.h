@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -23,6 +24,9 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path);
 
 // Parses JSON text; `source` names it in errors.
 nlohmann::json ParseJson(const std::string& text, const std::string& source);
+
+// A point [x, y, z] of finite numbers; throws InputError "where: expected [x, y, z]" otherwise.
+Eigen::Vector3d ReadJsonPoint(const nlohmann::json& value, const std::string& where);
 
 // Reads the members of one JSON object, remembering which keys were read.
 class JsonObjectReader {

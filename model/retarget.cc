@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "model/body_state.h"
+#include "model/joint_names.h"
 #include "model/skinning.h"
 
 namespace mocap {
@@ -200,12 +201,18 @@ Pose RetargetedPose(const BodyModel& model, const RetargetedMotion& motion, int 
   return pose;
 }
 
-double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, RetargetedMotion* motion) {
-  std::vector<int> sole_vertices;
+std::vector<int> FootVertices(const BodyModel& model, const std::string& side) {
+  std::vector<int> vertices;
   for (int v = 0; v < model.NumVertices(); ++v) {
     const std::string& bone = model.Tree().Name(model.MainBones()[v]);
-    if (bone.find("Foot") != std::string::npos || bone.find("Toe") != std::string::npos) sole_vertices.push_back(v);
+    if (bone.rfind(side, 0) != 0) continue;
+    if (bone.find("Foot") != std::string::npos || bone.find("Toe") != std::string::npos) vertices.push_back(v);
   }
+  return vertices;
+}
+
+double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, RetargetedMotion* motion) {
+  const std::vector<int> sole_vertices = FootVertices(model, "");
   if (sole_vertices.empty() || motion->NumFrames() == 0) return 0;
   BodyState<float> state(model);
   SetShape(model, shape, &state);
@@ -220,6 +227,19 @@ double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, Re
   const double level = lowest[static_cast<size_t>(0.25 * (lowest.size() - 1))];
   for (Eigen::Vector3d& root : motion->root_positions_m) root.z() -= level;
   return level;
+}
+
+RetargetedClip RetargetClipFile(const std::string& path, const BodyModel& model, const BodyShape& shape, double fps) {
+  BvhMotion clip = ReadBvh(path);
+  const std::vector<std::string> unmapped = RenameJointsToCmuMotionBuilder(DetectJointNaming(clip), &clip);
+  if (!unmapped.empty()) throw InputError(path + ": joints without a cmu_mb name, e.g. " + unmapped.front());
+  clip = ResampleBvh(clip, fps);
+  RetargetedMotion motion = Retarget(clip, RetargetSkeletonOf(model, shape));
+  RetargetedClip result;
+  result.lowered_m = GroundRetargetedMotion(model, shape, &motion);
+  result.root_scale = motion.root_scale;
+  for (int frame = 0; frame < motion.NumFrames(); ++frame) result.poses.push_back(RetargetedPose(model, motion, frame));
+  return result;
 }
 
 }  // namespace mocap

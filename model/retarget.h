@@ -70,11 +70,26 @@ std::vector<RigidTransformd> RetargetedBoneTransforms(const RetargetSkeleton& ta
 // The body model pose of a frame retargeted onto RetargetSkeletonOf(model, ...).
 Pose RetargetedPose(const BodyModel& model, const RetargetedMotion& motion, int frame);
 
+// Vertices whose main bone is a foot or toe bone (names containing "Foot" or "Toe") whose name
+// starts with `side` ("Left", "Right", or "" for both).
+std::vector<int> FootVertices(const BodyModel& model, const std::string& side);
+
 // Puts the motion's soles on the floor z = 0: lowers (or raises) the root path by the first
 // quartile over frames of the lowest sole point of `model` (vertices of bones named *Foot or
 // *Toe*): a foot stands in most frames, while kneeling or flight frames are the few extremes
 // (a subject's leg proportions differ from the source's, so a scaled root path alone leaves
 // the feet a few centimetres off the floor in some poses). Returns that correction in metres (positive: the clip was lowered).
 double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, RetargetedMotion* motion);
+
+// A clip file retargeted onto a body: read, joints renamed to cmu_mb, resampled to `fps`,
+// retargeted, grounded; one pose per output frame.
+struct RetargetedClip {
+  std::vector<Pose> poses;
+  double root_scale = 1;
+  double lowered_m = 0;
+};
+
+// Throws InputError naming the file when it cannot be read or has joints without a cmu_mb name.
+RetargetedClip RetargetClipFile(const std::string& path, const BodyModel& model, const BodyShape& shape, double fps);
 
 }  // namespace mocap

@@ -35,6 +35,10 @@ mocap_add_test(model scan_corpus_test LIBS mocap_model)
 mocap_add_test(model scan_fit_test LIBS mocap_model)
 mocap_add_test(model learning_test LIBS mocap_model)
 
+mocap_add_test(capture sequence_render_test LIBS mocap_capture opencv_videoio)
+
+mocap_add_test(tracking evaluation_test LIBS mocap_tracking)
+
 mocap_add_test(e2e cli_test LIBS mocap_model)
 target_compile_definitions(e2e_cli_test PRIVATE MOCAP_BINARY="$<TARGET_FILE:mocap>")
 add_dependencies(e2e_cli_test mocap)

@@ -1,3 +1,8 @@
-# mocap_tracking: see DESIGN.md. Holds no code yet; its issue fills it in.
-add_library(mocap_tracking INTERFACE)
-target_link_libraries(mocap_tracking INTERFACE mocap_capture)
+# mocap_tracking: the tracker (its issue fills it in) and the scoring of tracks against ground
+# truth.
+add_library(mocap_tracking
+  evaluation.cc
+)
+target_link_libraries(mocap_tracking
+  PUBLIC mocap_capture nlohmann_json::nlohmann_json
+  PRIVATE mocap_warnings)

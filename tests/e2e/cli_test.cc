@@ -7,6 +7,7 @@
 #include <string>
 
 #include <gmock/gmock.h>
+#include <nlohmann/json.hpp>
 #include <gtest/gtest.h>
 
 #include "core/file_util.h"
@@ -45,7 +46,8 @@ TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   const RunResult help = RunMocap("--help");
   EXPECT_EQ(help.exit_code, 0);
   for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh", "makehuman-pack",
-                              "makehuman-subject", "synth-scans", "scan-sheet", "retarget", "learn", "fit-scan"}) {
+                              "makehuman-subject", "synth-scans", "scan-sheet", "retarget", "learn", "fit-scan",
+                              "render", "eval"}) {
     EXPECT_THAT(help.output, HasSubstr(command));
     const RunResult command_help = RunMocap(std::string(command) + " --help");
     EXPECT_EQ(command_help.exit_code, 0) << command;
@@ -130,6 +132,49 @@ TEST(CliTest, RetargetWritesFramesThatPoseMeshReads) {
   EXPECT_NEAR(posed.vertices.row(2).minCoeff(), 0.0, 0.05);
   EXPECT_GT(posed.vertices.row(2).maxCoeff(), 1.5);
   EXPECT_EQ(RunMocap("retarget " + (dir / "missing.bvh").string() + " --out " + (dir / "x").string()).exit_code, 2);
+}
+
+// Render a small sequence, turn its ground truth into a track, and score it: the oracle scores 0.
+TEST(CliTest, RenderedGroundTruthAsATrackScoresZero) {
+  const fs::path dir = TestDir("render_eval");
+  const fs::path sequence = dir / "seq";
+  const RunResult render = RunMocap("render --out " + sequence.string() +
+                                    " --ring 3 --image-width 90 --image-height 160 --frames 8 --mask-noise 1 --sheet " +
+                                    (dir / "sheet.png").string());
+  ASSERT_EQ(render.exit_code, 0) << render.output;
+  EXPECT_THAT(render.output, HasSubstr("8 frames x 3 cameras"));
+  EXPECT_TRUE(fs::exists(dir / "sheet.png"));
+  EXPECT_TRUE(fs::exists(sequence / "masks" / "cam_03" / "000007.png"));
+  EXPECT_TRUE(fs::exists(sequence / "videos" / "cam_01.avi"));
+
+  const nlohmann::json truth = nlohmann::json::parse(ReadFileToString(sequence / "groundtruth" / "joints.json"));
+  ASSERT_EQ(truth["frames"].size(), 8u);
+  for (const nlohmann::json& frame : truth["frames"]) {
+    nlohmann::json joints = nlohmann::json::object();
+    for (size_t j = 0; j < truth["joint_names"].size(); ++j) joints[truth["joint_names"][j].get<std::string>()] = frame["joints"][j];
+    const nlohmann::json track = {{"frame", frame["frame"]}, {"joints", joints}, {"bone_lengths", truth["bone_lengths"]}};
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.json", frame["frame"].get<int>());
+    WriteFileAtomically(dir / "track" / "poses" / name, track.dump());
+  }
+  const RunResult eval = RunMocap("eval " + (dir / "track").string() + " --groundtruth " + sequence.string());
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  EXPECT_THAT(eval.output, HasSubstr("8 of 8 frames scored"));
+  const nlohmann::json report = nlohmann::json::parse(ReadFileToString(dir / "track" / "eval.json"));
+  EXPECT_NEAR(report["mpjpe_mm"].get<double>(), 0, 1e-6);
+  EXPECT_NEAR(report["bone_length_error_mm"].get<double>(), 0, 1e-6);
+  EXPECT_EQ(report["joints"].size(), 31u);
+  EXPECT_TRUE(fs::exists(dir / "track" / "eval.png"));
+
+  const RunResult missing = RunMocap("eval " + (dir / "nothing").string() + " --groundtruth " + sequence.string());
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.output, HasSubstr("no poses/ folder"));
+  const RunResult again = RunMocap("render --out " + sequence.string() + " --frames 2");
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_THAT(again.output, HasSubstr("--force"));
+  const RunResult bad_noise = RunMocap("render --out " + (dir / "x").string() + " --mask-noise 5");
+  EXPECT_EQ(bad_noise.exit_code, 2);
+  EXPECT_THAT(bad_noise.output, HasSubstr("mask noise level"));
 }
 
 TEST(CliTest, BadInputIsNamedAndExitsNonZero) {

@@ -1,0 +1,84 @@
+// Rendering speed for synthetic sequences: the shipped default body (13,380 vertices, 26,756
+// triangles) walking, seen by the Pose2Sim rig scaled to 544×960; one frame is all 4 cameras.
+// Target: a 4-camera frame in ≤ 50 ms.
+//
+// Run: build/bench/render_bench --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+#include <filesystem>
+
+#include <benchmark/benchmark.h>
+
+#include "capture/camera_rig.h"
+#include "capture/mask_noise.h"
+#include "capture/mesh_render.h"
+#include "capture/sequence_render.h"
+#include "core/parallel.h"
+#include "model/body_state.h"
+#include "model/model_io.h"
+#include "model/retarget.h"
+
+namespace mocap {
+namespace {
+
+struct Scene {
+  BodyModel model;
+  Calibration rig;
+  std::vector<Mesh> meshes;
+  MeshRenderOptions look;
+};
+
+const Scene& TheScene() {
+  static const Scene the_scene = [] {
+    const std::filesystem::path data(MOCAP_DATA_DIR);
+    Scene scene{ReadBodyModel(data / "models" / "default.mbm"), {}, {}, {}};
+    scene.rig = ScaleCalibration(ReadCalibrationToml(data / "pose2sim" / "calibration" / "Calib_qualisys.toml"), 0.5);
+    const BodyShape shape = BodyShape::Mean(scene.model);
+    RetargetedClip clip = RetargetClipFile((data / "motion" / "cmu" / "12_03_walk.bvh").string(), scene.model, shape, 30);
+    CentreMotion(RigFocus(scene.rig).head<2>(), &clip.poses);
+    BodyState<double> state(scene.model);
+    SetShape(scene.model, shape, &state);
+    for (size_t f = 0; f < clip.poses.size(); f += 10) {
+      SetPose(scene.model, clip.poses[f], &state);
+      scene.meshes.push_back(Mesh{state.Positions(), scene.model.Data().faces});
+    }
+    scene.look.face_colors_bgr = BodyFaceColors(scene.model);
+    return scene;
+  }();
+  return the_scene;
+}
+
+// Colour, depth and mask of all cameras; state.range(0) threads over cameras.
+void BM_RenderFourCameras(benchmark::State& state) {
+  const Scene& scene = TheScene();
+  const int threads = static_cast<int>(state.range(0));
+  const int cameras = static_cast<int>(scene.rig.cameras.size());
+  size_t frame = 0;
+  for (auto _ : state) {
+    const Mesh& mesh = scene.meshes[frame++ % scene.meshes.size()];
+    ParallelFor(cameras, threads, [&](int c) {
+      cv::Mat image, depth, mask;
+      RenderMesh(mesh, scene.rig.cameras[c], scene.look, &image, &depth, &mask);
+      benchmark::DoNotOptimize(mask.data);
+    });
+  }
+  state.SetLabel(std::to_string(cameras) + " cameras " + std::to_string(scene.rig.cameras[0].intrinsics.width_px) + "x" +
+                 std::to_string(scene.rig.cameras[0].intrinsics.height_px));
+}
+BENCHMARK(BM_RenderFourCameras)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Mask noise at level 2 on one 544×960 mask.
+void BM_MaskNoiseLevel2(benchmark::State& state) {
+  const Scene& scene = TheScene();
+  cv::Mat image, depth, mask;
+  RenderMesh(scene.meshes[0], scene.rig.cameras[0], scene.look, &image, &depth, &mask);
+  uint64_t seed = 0;
+  for (auto _ : state) {
+    cv::Mat noisy = CorruptMask(mask, cv::Mat(), MaskNoiseOptions::FromLevel(2), seed++);
+    benchmark::DoNotOptimize(noisy.data);
+  }
+}
+BENCHMARK(BM_MaskNoiseLevel2)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace mocap
+
+BENCHMARK_MAIN();
