@@ -7,6 +7,7 @@ add_executable(mocap
   makehuman_commands.cc
   model_commands.cc
   render_commands.cc
+  track_commands.cc
 )
 target_link_libraries(mocap PRIVATE mocap_tracking mocap_capture mocap_model mocap_core
                       mocap_warnings CLI11::CLI11)

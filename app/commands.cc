@@ -7,6 +7,7 @@
 #include "app/makehuman_commands.h"
 #include "app/model_commands.h"
 #include "app/render_commands.h"
+#include "app/track_commands.h"
 #include "core/error.h"
 #include "model/model_io.h"
 
@@ -31,6 +32,7 @@ const std::vector<Command>& Commands() {
       {"retarget", "Retarget a BVH clip onto a MakeHuman subject, one frame JSON per frame",
        DefineRetarget},
       {"render", "Render a synthetic multi-view sequence with ground truth", DefineRender},
+      {"track", "Track a sequence: pose from multi-view silhouettes", DefineTrack},
       {"eval", "Score a track against a sequence's ground truth", DefineEval},
   };
   return commands;

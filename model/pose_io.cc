@@ -36,7 +36,7 @@ Eigen::Matrix3Xd JointPositions(const BodyModel& model, const BodyShape& shape, 
   return joints;
 }
 
-std::string FramePoseToJson(const BodyModel& model, const FramePose& frame_pose) {
+nlohmann::json FramePoseJson(const BodyModel& model, const FramePose& frame_pose) {
   const Eigen::Matrix3Xd joints = JointPositions(model, frame_pose.shape, frame_pose.pose);
   const KinematicTree& tree = model.Tree();
   nlohmann::json json;
@@ -60,7 +60,11 @@ std::string FramePoseToJson(const BodyModel& model, const FramePose& frame_pose)
   json["root"] = {{"translation", Vector3Json(frame_pose.pose.root_translation_m)},
                   {"rotation", Vector3Json(frame_pose.pose.root_rotation_rad)}};
   json["joint_rotations"] = rotations_json;
-  return json.dump(1) + "\n";
+  return json;
+}
+
+std::string FramePoseToJson(const BodyModel& model, const FramePose& frame_pose) {
+  return FramePoseJson(model, frame_pose).dump(1) + "\n";
 }
 
 void WriteFramePose(const BodyModel& model, const FramePose& frame_pose,

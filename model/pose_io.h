@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "model/body_model.h"
 #include "model/pose.h"
 
@@ -17,6 +19,10 @@ struct FramePose {
   BodyShape shape;
   Pose pose;
 };
+
+// The frame as a JSON object (joints computed by forward kinematics), for writers that add
+// their own keys (the tracker's "fit" and "contacts").
+nlohmann::json FramePoseJson(const BodyModel& model, const FramePose& frame_pose);
 
 // The frame as JSON text (joints computed by forward kinematics).
 std::string FramePoseToJson(const BodyModel& model, const FramePose& frame_pose);

@@ -1,8 +1,12 @@
-# mocap_tracking: the tracker (its issue fills it in) and the scoring of tracks against ground
-# truth.
+# mocap_tracking: the tracker (silhouette views, the per-frame pose fit, the sequence loop) and
+# the scoring of tracks against ground truth.
 add_library(mocap_tracking
   evaluation.cc
+  pose_fitter.cc
+  silhouette_view.cc
+  tracker.cc
+  tracker_options.cc
 )
 target_link_libraries(mocap_tracking
-  PUBLIC mocap_capture nlohmann_json::nlohmann_json
+  PUBLIC mocap_capture Ceres::ceres nlohmann_json::nlohmann_json
   PRIVATE mocap_warnings)

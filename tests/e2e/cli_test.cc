@@ -47,7 +47,7 @@ TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   EXPECT_EQ(help.exit_code, 0);
   for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh", "makehuman-pack",
                               "makehuman-subject", "synth-scans", "scan-sheet", "retarget", "learn", "fit-scan",
-                              "render", "eval"}) {
+                              "render", "track", "eval"}) {
     EXPECT_THAT(help.output, HasSubstr(command));
     const RunResult command_help = RunMocap(std::string(command) + " --help");
     EXPECT_EQ(command_help.exit_code, 0) << command;
@@ -194,6 +194,19 @@ TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
   const RunResult typo = RunMocap("pose-mesh --pose " + (dir / "typo.json").string() + " --out " +
                              (dir / "x.ply").string());
   EXPECT_EQ(typo.exit_code, 0) << "tracker frames may carry extra keys";
+
+  // A sequence without masks, and a tracker config with a typo.
+  fs::create_directories(dir / "seq");
+  fs::copy_file(fs::path(MOCAP_SOURCE_DIR) / "data" / "pose2sim" / "calibration" / "Calib_qualisys.toml",
+                dir / "seq" / "calibration.toml");
+  const RunResult no_masks = RunMocap("track " + (dir / "seq").string() + " --out " + (dir / "t").string());
+  EXPECT_EQ(no_masks.exit_code, 2);
+  EXPECT_THAT(no_masks.output, HasSubstr("no masks/<camera>/ folder"));
+  WriteFileAtomically(dir / "tracker.json", R"({"model_point": 100})");
+  const RunResult bad_config = RunMocap("track " + (dir / "seq").string() + " --out " + (dir / "t").string() +
+                                        " --config " + (dir / "tracker.json").string());
+  EXPECT_EQ(bad_config.exit_code, 2);
+  EXPECT_THAT(bad_config.output, HasSubstr("tracker.json: unknown key 'model_point'"));
 
   EXPECT_EQ(RunMocap("no-such-command").exit_code, 2);
   EXPECT_EQ(RunMocap("synth-model --out " + (dir / "m.mbm").string() + " --rings 3").exit_code, 2);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "model/rig.h"
+#include "tracking/tracker_options.h"
 #include "tests/model/test_models.h"
 
 namespace mocap {
@@ -21,8 +22,10 @@ TEST(ConfigsTest, EveryConfigLoads) {
     ASSERT_EQ(path.extension(), ".json") << "configs are JSON";
     if (path.parent_path().filename() == "rigs") {
       EXPECT_NO_THROW(Rig(testing::SmallBody(), ReadRigConfig(path)));
+    } else if (path.filename() == "tracker.json") {
+      EXPECT_NO_THROW(ReadTrackerOptions(path));
     } else {
-      ADD_FAILURE() << "no loader for this config: add it to tests/model/configs_test.cc";
+      ADD_FAILURE() << "no loader for this config: add it to tests/e2e/configs_test.cc";
     }
     ++loaded;
   }

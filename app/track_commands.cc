@@ -1,0 +1,59 @@
+#include "app/track_commands.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "model/rig.h"
+#include "tracking/tracker.h"
+
+namespace mocap::app {
+
+namespace fs = std::filesystem;
+
+CommandRunner DefineTrack(CLI::App* command) {
+  struct Options {
+    std::string sequence;
+    std::string out;
+    std::string model;
+    std::string config;
+    std::string rig;
+    int first = 0;
+    int frames = 0;
+    std::string overlay;
+  };
+  auto options = std::make_shared<Options>();
+  command->add_option("SEQ", options->sequence, "Sequence folder (calibration.toml, masks/<camera>/)")->required();
+  command->add_option("--out", options->out, "Output folder: poses/<frame>.json and summary.json")->required();
+  command->add_option("--model", options->model, "Body model file (default: the shipped model)");
+  command->add_option("--config", options->config, "Tracker settings (default: configs/tracker.json)");
+  command->add_option("--rig", options->rig, "Joint limits (default: configs/rigs/cmu_mb.json)");
+  command->add_option("--first", options->first, "First frame")->capture_default_str();
+  command->add_option("--frames", options->frames, "Number of frames (0: all)")->capture_default_str();
+  command->add_option("--overlay", options->overlay, "Write a PNG per frame: silhouettes with the fitted model's outline");
+  command->footer(
+      "Fits the body model to every frame's silhouettes (precomputed masks/ for now), finding the\n"
+      "person on the first frame without an initial pose, and writes one JSON per frame as it goes.\n"
+      "Not yet: silhouettes from video, bone-length and shape estimation (the model's mean body is\n"
+      "used), live cameras, the physics prior.\n"
+      "Example: mocap track out/walk_ring6 --out out/walk_ring6_track");
+  return [options]() {
+    if (options->first < 0 || options->frames < 0) throw InputError("--first and --frames must not be negative");
+    const BodyModel model = LoadModel(options->model);
+    const fs::path config = options->config.empty() ? fs::path(ConfigDir()) / "tracker.json" : fs::path(options->config);
+    const TrackerOptions tracker_options = ReadTrackerOptions(config);
+    const fs::path rig_path = options->rig.empty() ? fs::path(ConfigDir()) / "rigs" / "cmu_mb.json" : fs::path(options->rig);
+    const Rig rig(model, ReadRigConfig(rig_path));
+    const SequenceTrackStats stats =
+        TrackSequence(options->sequence, options->out, model, rig, tracker_options, options->first, options->frames, options->overlay);
+    std::printf("%s: %d frames tracked of %d (%d lost, %d without silhouette) in %.1f s\n", options->out.c_str(),
+                stats.tracked, stats.frames, stats.lost, stats.without_silhouette, stats.seconds);
+    std::printf("  per frame: masks and distance transforms %.1f ms, solve %.1f ms, IoU check %.1f ms, write %.1f ms\n",
+                stats.read_ms, stats.solve_ms, stats.iou_ms, stats.write_ms);
+    return kExitOk;
+  };
+}
+
+}  // namespace mocap::app

@@ -1,0 +1,180 @@
+#include "tracking/tracker.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+#include <opencv2/imgproc.hpp>
+
+#include "capture/camera_rig.h"
+#include "capture/sequence.h"
+#include "capture/sequence_render.h"
+#include "model/model_io.h"
+#include "model/retarget.h"
+#include "tracking/evaluation.h"
+
+namespace mocap {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kSource(MOCAP_SOURCE_DIR);
+
+const BodyModel& DefaultModel() {
+  static const BodyModel model = ReadBodyModel(kSource / "data" / "models" / "default.mbm");
+  return model;
+}
+
+const Rig& DefaultRig() {
+  static const Rig rig(DefaultModel(), ReadRigConfig(kSource / "configs" / "rigs" / "cmu_mb.json"));
+  return rig;
+}
+
+TEST(PoseFitterTest, PointJacobianMatchesFiniteDifferences) {
+  const BodyModel& model = DefaultModel();
+  const Rig& rig = DefaultRig();
+  TrackerOptions options;
+  options.model_points = 200;
+  const PoseFitter fitter(model, rig, BodyShape::Mean(model), options);
+  std::mt19937 random(3);
+  std::normal_distribution<double> normal(0, 0.3);
+  Eigen::VectorXd lower, upper;
+  rig.Bounds(&lower, &upper);
+  Eigen::VectorXd parameters(rig.NumParameters());
+  for (Eigen::Index i = 0; i < parameters.size(); ++i) parameters[i] = normal(random);
+  parameters = parameters.cwiseMax(lower).cwiseMin(upper);
+  Eigen::Matrix3Xd points;
+  Eigen::MatrixXd jacobian;
+  fitter.PointsAndJacobian(parameters.data(), &points, &jacobian);
+  ASSERT_EQ(jacobian.rows(), 3 * points.cols());
+  double worst = 0;
+  for (Eigen::Index k = 0; k < parameters.size(); ++k) {
+    const double step = 1e-5;
+    Eigen::VectorXd plus = parameters, minus = parameters;
+    plus[k] += step;
+    minus[k] -= step;
+    const Eigen::Matrix3Xd difference = (fitter.ModelPoints(plus) - fitter.ModelPoints(minus)) / (2 * step);
+    const Eigen::VectorXd numeric = Eigen::Map<const Eigen::VectorXd>(difference.data(), difference.size());
+    worst = std::max(worst, (jacobian.col(k) - numeric).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-6);
+}
+
+// The frame cost's gradient (inside and coverage terms through Ceres' robust losses) against
+// central differences, with the correspondences held fixed.
+TEST(PoseFitterTest, CostGradientMatchesFiniteDifferences) {
+  const BodyModel& model = DefaultModel();
+  const Rig& rig = DefaultRig();
+  TrackerOptions options;
+  options.model_points = 150;
+  options.contour_samples = 60;
+  const PoseFitter fitter(model, rig, BodyShape::Mean(model), options);
+  RingRigOptions ring;
+  ring.num_cameras = 2;
+  ring.width_px = 120;
+  ring.height_px = 200;
+  const Calibration cameras = RingRig(ring);
+  // Silhouettes of a slightly different pose, so every term is active.
+  Pose pose = Pose::Rest(model);
+  pose.root_rotation_rad = Eigen::Vector3d(M_PI / 2, 0, 0);
+  pose.root_translation_m = Eigen::Vector3d(0, 0, 1.0);
+  const Eigen::VectorXd truth = rig.FromPose(pose);
+  Eigen::VectorXd parameters = truth;
+  std::mt19937 random(9);
+  std::normal_distribution<double> normal(0, 0.05);
+  for (Eigen::Index i = 0; i < parameters.size(); ++i) parameters[i] += normal(random);
+  Eigen::VectorXd lower, upper;
+  rig.Bounds(&lower, &upper);
+  parameters = parameters.cwiseMax(lower + Eigen::VectorXd::Constant(lower.size(), 1e-3))
+                   .cwiseMin(upper - Eigen::VectorXd::Constant(upper.size(), 1e-3));
+  std::vector<SilhouetteView> views;
+  const Eigen::Matrix3Xd points = fitter.ModelPoints(truth);
+  for (const Camera& camera : cameras.cameras) {
+    cv::Mat mask(camera.intrinsics.height_px, camera.intrinsics.width_px, CV_8U, cv::Scalar(0));
+    for (Eigen::Index i = 0; i < points.cols(); ++i) {
+      const Eigen::Vector2d pixel = ProjectWorldPoint(camera, Eigen::Vector3d(points.col(i)));
+      cv::circle(mask, cv::Point(static_cast<int>(pixel.x()), static_cast<int>(pixel.y())), 3, cv::Scalar(255), cv::FILLED);
+    }
+    views.emplace_back(camera, mask, options.contour_samples);
+  }
+  std::vector<const SilhouetteView*> pointers;
+  for (const SilhouetteView& view : views) pointers.push_back(&view);
+  Eigen::VectorXd gradient;
+  const double cost = fitter.Cost(pointers, parameters, &gradient);
+  ASSERT_GT(cost, 0);
+  ASSERT_EQ(gradient.size(), parameters.size());
+  double worst = 0, largest = 0;
+  for (Eigen::Index k = 0; k < parameters.size(); ++k) {
+    const double step = 1e-6;
+    Eigen::VectorXd plus = parameters, minus = parameters;
+    plus[k] += step;
+    minus[k] -= step;
+    const double numeric =
+        (fitter.Cost(pointers, plus, nullptr, &parameters) - fitter.Cost(pointers, minus, nullptr, &parameters)) / (2 * step);
+    worst = std::max(worst, std::abs(gradient[k] - numeric));
+    largest = std::max(largest, std::abs(numeric));
+  }
+  EXPECT_GT(largest, 1.0);
+  EXPECT_LT(worst, 1e-3 * largest);
+}
+
+TEST(SilhouetteViewTest, OutsideDistanceAndItsGradient) {
+  Camera camera;
+  camera.intrinsics.fx = camera.intrinsics.fy = 100;
+  camera.intrinsics.cx = 49.5;
+  camera.intrinsics.cy = 39.5;
+  camera.intrinsics.width_px = 100;
+  camera.intrinsics.height_px = 80;
+  cv::Mat mask(80, 100, CV_8U, cv::Scalar(0));
+  cv::circle(mask, cv::Point(50, 40), 15, cv::Scalar(255), cv::FILLED);
+  const SilhouetteView view(camera, mask, 40);
+  EXPECT_EQ(view.ContourSamples().size(), 40u);
+  EXPECT_NEAR(view.OutsideDistance(50, 40), 0, 1e-9);
+  EXPECT_NEAR(view.OutsideDistance(80, 40), 15, 1.0);
+  // Beyond the image the border's distance grows by the distance to the border.
+  EXPECT_NEAR(view.OutsideDistance(-10, 40), view.OutsideDistance(0, 40) + 10, 1e-9);
+  for (const Eigen::Vector2d& point : {Eigen::Vector2d(75.3, 41.2), Eigen::Vector2d(20.7, 12.1), Eigen::Vector2d(-5.5, 30.2),
+                                       Eigen::Vector2d(60.2, 95.0)}) {
+    double dx = 0, dy = 0;
+    view.OutsideDistance(point.x(), point.y(), &dx, &dy);
+    const double h = 1e-5;
+    EXPECT_NEAR(dx, (view.OutsideDistance(point.x() + h, point.y()) - view.OutsideDistance(point.x() - h, point.y())) / (2 * h), 1e-4);
+    EXPECT_NEAR(dy, (view.OutsideDistance(point.x(), point.y() + h) - view.OutsideDistance(point.x(), point.y() - h)) / (2 * h), 1e-4);
+    EXPECT_GT(std::hypot(dx, dy), 0.5);  // a distance field's slope is about 1 outside
+  }
+}
+
+// A rendered walk seen by six cameras, tracked from nothing: the person is found and followed.
+TEST(TrackerTest, FollowsARenderedWalkFromTheSilhouettesAlone) {
+  const BodyModel& model = DefaultModel();
+  const BodyShape shape = BodyShape::Mean(model);
+  RetargetedClip clip = RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, shape, 30);
+  std::vector<Pose> poses(clip.poses.begin() + 10, clip.poses.begin() + 22);
+  CentreMotion(Eigen::Vector2d(0.3, -0.2), &poses);
+  RingRigOptions ring;
+  ring.num_cameras = 6;
+  ring.radius_m = 3.5;
+  ring.width_px = 270;
+  ring.height_px = 480;
+  const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_test_" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  SequenceRenderOptions render;
+  render.threads = 2;
+  RenderSequence(model, shape, poses, RingRig(ring), render, folder / "seq", false);
+
+  TrackerOptions options;
+  options.working_scale = 1.0;
+  const SequenceTrackStats stats = TrackSequence(folder / "seq", folder / "track", model, DefaultRig(), options, 0, 0);
+  EXPECT_EQ(stats.frames, 12);
+  EXPECT_EQ(stats.tracked, 12);
+  const Evaluation evaluation = Evaluate(ReadGroundTruth(folder / "seq"), ReadTrack(folder / "track"), {});
+  EXPECT_EQ(evaluation.scored_frames, 12);
+  // Measured 50.7 mm (2026-12-14); the bound leaves room for other compilers and CPUs.
+  std::printf("tracked walk: MPJPE %.1f mm, PA-MPJPE %.1f mm\n", evaluation.mpjpe_mm, evaluation.pa_mpjpe_mm);
+  EXPECT_LT(evaluation.mpjpe_mm, 70.0);
+  EXPECT_TRUE(fs::exists(folder / "track" / "summary.json"));
+  fs::remove_all(folder);
+}
+
+}  // namespace
+}  // namespace mocap

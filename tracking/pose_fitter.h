@@ -1,0 +1,75 @@
+// One frame's pose from multi-view silhouettes: a Ceres problem over the rig's parameters
+// (root translation and rotation, joint rotations within their limits) with two silhouette
+// terms per view and a temporal prior:
+//   inside   — each sampled model point, projected, must fall inside the silhouette: its
+//              residual is the outside distance transform there (robust, Huber-like);
+//   coverage — each silhouette contour sample must be reached by the projected model: its
+//              residual is the offset to the nearest projected model point (optionally only
+//              points on the model's own outline in that view: normal nearly perpendicular to
+//              the viewing ray); correspondences refreshed between solves; robust, Cauchy-like;
+//   prior    — the parameters stay near a prediction (constant velocity), weighted per radian
+//              and per metre.
+// Bone lengths and shape are held fixed here (the body the fitter was made with).
+//
+// Derivatives are analytic and shared: one pass per parameter vector differentiates every
+// bone's skinning transform (central differences of forward kinematics, 2 passes per
+// parameter over 31 bones), chains them to every sampled point (3 x n per point), and each
+// residual block then only chains its own pixel derivative. Ceres applies the robust losses.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "model/body_model.h"
+#include "model/rig.h"
+#include "tracking/silhouette_view.h"
+#include "tracking/tracker_options.h"
+
+namespace mocap {
+
+struct PoseFitResult {
+  Eigen::VectorXd parameters;
+  double cost = 0;      // final Ceres cost (½ Σ r²)
+  int iterations = 0;   // over all solves
+  bool converged = false;
+};
+
+class PoseFitter {
+ public:
+  PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options);
+
+  // Fits from `start`; `prior` (same size) is the prediction the prior pulls towards, and
+  // `prior_scale` scales the prior's weights (0 turns it off). Empty views are skipped.
+  PoseFitResult Fit(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& start,
+                    const Eigen::VectorXd& prior, double prior_scale, int max_iterations) const;
+
+  // The sampled model points (3 x P, world) for rig parameters, and their unit normals.
+  Eigen::Matrix3Xd ModelPoints(const Eigen::VectorXd& parameters, Eigen::Matrix3Xd* normals = nullptr) const;
+  // The cost the fitter minimises at `parameters` (robust losses applied, no prior), with
+  // correspondences taken at `correspondences_at` (default: `parameters`); its gradient through
+  // `gradient` when not null.
+  double Cost(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
+              Eigen::VectorXd* gradient = nullptr, const Eigen::VectorXd* correspondences_at = nullptr) const;
+
+  const Rig& GetRig() const { return rig_; }
+  const std::vector<int>& PointVertices() const { return point_vertices_; }
+
+  // The sampled points (3 x P) and, when `jacobian` is not null, their derivatives with respect
+  // to the parameters (3P x n, point-major).
+  void PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* points, Eigen::MatrixXd* jacobian) const;
+
+ private:
+  void SkinningTransformsAt(const double* parameters, Eigen::Matrix<double, 3, 4>* transforms) const;
+
+  const BodyModel& model_;
+  const Rig& rig_;
+  BodyShape shape_;
+  TrackerOptions options_;
+  std::vector<RigidTransformd> rest_;   // model_from_bone_rest for the shape's lengths
+  std::vector<int> point_vertices_;
+  Eigen::Matrix3Xd point_templates_;  // template positions of the sampled vertices
+  Eigen::Matrix3Xd point_normals_;    // their normals on the template
+};
+
+}  // namespace mocap

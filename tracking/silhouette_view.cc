@@ -1,0 +1,68 @@
+#include "tracking/silhouette_view.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+namespace mocap {
+
+SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int contour_samples) : camera_(camera) {
+  if (mask.type() != CV_8U || mask.cols != camera.intrinsics.width_px || mask.rows != camera.intrinsics.height_px) {
+    throw std::invalid_argument("SilhouetteView: the mask must be CV_8U at the camera's size");
+  }
+  mask_ = mask > 127;
+  area_px_ = cv::countNonZero(mask_);
+  cv::Mat outside = ~mask_, distance;
+  if (area_px_ > 0) {
+    cv::distanceTransform(outside, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  } else {
+    distance = cv::Mat(mask.size(), CV_32F, cv::Scalar(0));
+  }
+  distance_.resize(static_cast<size_t>(mask.rows) * mask.cols);
+  for (int y = 0; y < mask.rows; ++y) {
+    const float* row = distance.ptr<float>(y);
+    std::copy(row, row + mask.cols, distance_.begin() + static_cast<size_t>(y) * mask.cols);
+  }
+  grid_ = std::make_unique<ceres::Grid2D<double, 1>>(distance_.data(), 0, mask.rows, 0, mask.cols);
+  interpolator_ = std::make_unique<ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>>(*grid_);
+
+  if (area_px_ == 0 || contour_samples <= 0) return;
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask_.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  size_t total = 0;
+  for (const auto& contour : contours) total += contour.size();
+  const double step = std::max(1.0, static_cast<double>(total) / contour_samples);
+  double next = 0;
+  size_t index = 0;
+  for (const auto& contour : contours) {
+    for (const cv::Point& point : contour) {
+      if (static_cast<double>(index++) >= next) {
+        samples_.emplace_back(point.x, point.y);
+        next += step;
+      }
+    }
+  }
+}
+
+double SilhouetteView::OutsideDistance(double x, double y, double* d_dx, double* d_dy) const {
+  const double max_x = mask_.cols - 1, max_y = mask_.rows - 1;
+  const double clamped_x = std::clamp(x, 0.0, max_x), clamped_y = std::clamp(y, 0.0, max_y);
+  double value = 0, d_row = 0, d_column = 0;
+  interpolator_->Evaluate(clamped_y, clamped_x, &value, &d_row, &d_column);
+  // Inside the image the interpolated field's gradient (zero where it is clamped at 0); beyond
+  // it, the gradient of the distance to the border.
+  double gx = clamped_x == x ? d_column : 0, gy = clamped_y == y ? d_row : 0;
+  if (value < 0) value = 0, gx = clamped_x == x ? 0 : gx, gy = clamped_y == y ? 0 : gy;
+  const double ex = x - clamped_x, ey = y - clamped_y, beyond = std::hypot(ex, ey);
+  if (beyond > 0) {
+    gx += ex / beyond;
+    gy += ey / beyond;
+  }
+  if (d_dx != nullptr) *d_dx = gx;
+  if (d_dy != nullptr) *d_dy = gy;
+  return value + beyond;
+}
+
+}  // namespace mocap

@@ -1,0 +1,44 @@
+// One camera's silhouette at the tracker's working resolution, ready for the cost functions:
+// the distance (pixels) from outside the silhouette to it, for bicubic lookup, and a sample of
+// the silhouette's contour for the coverage term.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+#include <ceres/cubic_interpolation.h>
+#include <opencv2/core.hpp>
+
+#include "core/camera.h"
+
+namespace mocap {
+
+class SilhouetteView {
+ public:
+  // `mask` (CV_8U, > 127 is the person) at the camera's size; `contour_samples` contour
+  // pixels are kept, spread evenly along the outlines.
+  SilhouetteView(const Camera& camera, const cv::Mat& mask, int contour_samples);
+
+  const Camera& GetCamera() const { return camera_; }
+  const cv::Mat& Mask() const { return mask_; }
+  bool Empty() const { return area_px_ == 0; }
+  int AreaPx() const { return area_px_; }
+  const std::vector<Eigen::Vector2d>& ContourSamples() const { return samples_; }
+
+  // Distance in pixels from image point (x, y) to the silhouette: 0 inside, growing outside;
+  // beyond the image, the distance at the border plus the distance to the border.
+  // With its gradient (d/dx, d/dy) when the pointers are not null.
+  double OutsideDistance(double x, double y, double* d_dx = nullptr, double* d_dy = nullptr) const;
+
+ private:
+  Camera camera_;
+  cv::Mat mask_;
+  int area_px_ = 0;
+  std::vector<double> distance_;  // row-major, the camera's size
+  std::unique_ptr<ceres::Grid2D<double, 1>> grid_;
+  std::unique_ptr<ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>> interpolator_;
+  std::vector<Eigen::Vector2d> samples_;
+};
+
+}  // namespace mocap

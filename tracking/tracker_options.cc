@@ -1,0 +1,65 @@
+#include "tracking/tracker_options.h"
+
+#include "core/config.h"
+#include "core/log.h"
+
+namespace mocap {
+
+bool TrackerOptions::Check() const {
+  bool ok = true;
+  auto require = [&ok](bool condition, const char* what) {
+    if (!condition) {
+      spdlog::error("tracker options: {}", what);
+      ok = false;
+    }
+  };
+  require(working_scale > 0 && working_scale <= 1, "working_scale must be in (0, 1]");
+  require(model_points >= 20, "model_points must be at least 20");
+  require(contour_samples >= 0, "contour_samples must not be negative");
+  require(inside_weight >= 0 && coverage_weight >= 0, "weights must not be negative");
+  require(inside_loss_px > 0 && coverage_loss_px > 0, "loss scales must be positive");
+  require(coverage_outline_cosine > 0 && coverage_outline_cosine <= 1, "coverage_outline_cosine must be in (0, 1]");
+  require(prior_rotation_weight >= 0 && prior_translation_weight >= 0, "prior weights must not be negative");
+  require(velocity_damping >= 0 && velocity_damping <= 1, "velocity_damping must be in [0, 1]");
+  require(max_iterations >= 1 && correspondence_rounds >= 1, "iterations and rounds must be at least 1");
+  require(heading_candidates >= 1 && init_iterations >= 1, "heading_candidates and init_iterations must be at least 1");
+  require(lost_iou >= 0 && lost_iou < 1, "lost_iou must be in [0, 1)");
+  require(scale_range >= 0 && scale_range < 0.5, "scale_range must be in [0, 0.5)");
+  require(scale_candidates >= 3, "scale_candidates must be at least 3");
+  require(threads >= 0, "threads must not be negative");
+  return ok;
+}
+
+TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
+  const nlohmann::json json = ReadJsonFile(path);
+  JsonObjectReader reader(json, path.string());
+  TrackerOptions options;
+  reader.Read("working_scale", &options.working_scale);
+  reader.Read("model_points", &options.model_points);
+  reader.Read("contour_samples", &options.contour_samples);
+  reader.Read("inside_weight", &options.inside_weight);
+  reader.Read("inside_loss_px", &options.inside_loss_px);
+  reader.Read("coverage_weight", &options.coverage_weight);
+  reader.Read("coverage_loss_px", &options.coverage_loss_px);
+  reader.Read("coverage_outline_cosine", &options.coverage_outline_cosine);
+  reader.Read("prior_rotation_weight", &options.prior_rotation_weight);
+  reader.Read("prior_translation_weight", &options.prior_translation_weight);
+  reader.Read("velocity_damping", &options.velocity_damping);
+  reader.Read("max_iterations", &options.max_iterations);
+  reader.Read("correspondence_rounds", &options.correspondence_rounds);
+  reader.Read("heading_candidates", &options.heading_candidates);
+  reader.Read("init_iterations", &options.init_iterations);
+  reader.Read("scale_range", &options.scale_range);
+  reader.Read("scale_candidates", &options.scale_candidates);
+  reader.Read("lost_iou", &options.lost_iou);
+  reader.Read("threads", &options.threads);
+  if (reader.Has("description")) {
+    std::string description;
+    reader.Read("description", &description);
+  }
+  reader.Finish();
+  if (!options.Check()) throw InputError(path.string() + ": invalid tracker options (see above)");
+  return options;
+}
+
+}  // namespace mocap

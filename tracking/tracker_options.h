@@ -1,0 +1,51 @@
+// The tracker's settings, read strictly from configs/tracker.json (every key known, each
+// error naming the file and key).
+#pragma once
+
+#include <filesystem>
+
+namespace mocap {
+
+struct TrackerOptions {
+  // Silhouettes and cameras are scaled by this before fitting.
+  double working_scale = 0.5;
+  // Model vertices projected into every view, and silhouette contour pixels per view.
+  int model_points = 800;
+  int contour_samples = 120;
+  // Residual weights and robust scales (pixels at working resolution).
+  double inside_weight = 1.0;
+  double inside_loss_px = 15.0;
+  double coverage_weight = 1.0;
+  double coverage_loss_px = 8.0;
+  // Coverage correspondences only among model points whose normal makes |cos| ≤ this with the
+  // viewing ray (1: all points; 0.35 keeps the outline, which measured worse on the walk).
+  double coverage_outline_cosine = 1.0;
+  // Temporal prior towards the constant-velocity prediction: residual weight per radian and per
+  // metre (relative to a pixel of silhouette error).
+  double prior_rotation_weight = 8.0;
+  double prior_translation_weight = 40.0;
+  double velocity_damping = 0.7;
+  // Levenberg–Marquardt iterations per solve and solves per frame (the coverage term's
+  // correspondences are refreshed between solves).
+  int max_iterations = 10;
+  int correspondence_rounds = 4;
+  // Initialisation: headings tried about the world's up axis, and iterations per heading.
+  int heading_candidates = 8;
+  int init_iterations = 30;
+  // Body size: on the first frame found, bone lengths are scaled uniformly (ℓ = s·ℓ̄, the
+  // template following through the model's length basis) by the best of candidate scales in
+  // [1 − scale_range, 1 + scale_range], refined by a parabola; 0 keeps the model's mean body.
+  double scale_range = 0.2;
+  int scale_candidates = 9;
+  // A frame whose mean silhouette IoU falls below this is reported lost; the next frame is
+  // initialised afresh.
+  double lost_iou = 0.45;
+  int threads = 0;  // 0: all cores
+
+  bool Check() const;  // logs each violated constraint and returns false
+};
+
+// Reads a tracker config (keys as the fields above; absent keys keep their defaults).
+TrackerOptions ReadTrackerOptions(const std::filesystem::path& path);
+
+}  // namespace mocap
