@@ -191,7 +191,7 @@ std::vector<std::vector<int>> Correspondences(const std::vector<const Silhouette
 // blocks of a kind; the problem deletes each once.
 std::unique_ptr<ceres::Problem> BuildProblem(const PoseFitter& fitter, const std::vector<const SilhouetteView*>& views,
                                              const TrackerOptions& options, const Eigen::VectorXd& prior,
-                                             double prior_scale, double* parameters) {
+                                             double prior_scale, double coverage_loss_px, double* parameters) {
   const int n = fitter.GetRig().NumParameters();
   auto cache = std::make_shared<PointCache>(fitter, n);
   Eigen::Matrix3Xd normals;
@@ -199,7 +199,7 @@ std::unique_ptr<ceres::Problem> BuildProblem(const PoseFitter& fitter, const std
   const std::vector<std::vector<int>> matches = Correspondences(views, points, normals, options.coverage_outline_cosine);
   auto problem = std::make_unique<ceres::Problem>();
   ceres::LossFunction* inside_loss = new ceres::HuberLoss(options.inside_loss_px * options.inside_weight);
-  ceres::LossFunction* coverage_loss = new ceres::CauchyLoss(options.coverage_loss_px * options.coverage_weight);
+  ceres::LossFunction* coverage_loss = new ceres::CauchyLoss(coverage_loss_px * options.coverage_weight);
   for (size_t v = 0; v < views.size(); ++v) {
     if (options.inside_weight > 0) {
       for (Eigen::Index i = 0; i < points.cols(); ++i) {
@@ -346,7 +346,7 @@ Eigen::Matrix3Xd PoseFitter::ModelPoints(const Eigen::VectorXd& parameters, Eige
 double PoseFitter::Cost(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
                         Eigen::VectorXd* gradient, const Eigen::VectorXd* correspondences_at) const {
   Eigen::VectorXd copy = correspondences_at != nullptr ? *correspondences_at : parameters;
-  const std::unique_ptr<ceres::Problem> problem = BuildProblem(*this, views, options_, Eigen::VectorXd(), 0.0, copy.data());
+  const std::unique_ptr<ceres::Problem> problem = BuildProblem(*this, views, options_, Eigen::VectorXd(), 0.0, options_.coverage_loss_px, copy.data());
   copy = parameters;  // the problem reads its parameter block from here
   double cost = 0;
   std::vector<double> values;
@@ -362,8 +362,12 @@ PoseFitResult PoseFitter::Fit(const std::vector<const SilhouetteView*>& views, c
   PoseFitResult result;
   result.parameters = start.cwiseMax(lower).cwiseMin(upper);
   for (int round = 0; round < options_.correspondence_rounds; ++round) {
+    // Coarse to fine: the first half of the rounds with the wide coverage loss, which still pulls
+    // limbs far from their silhouette, the rest with the narrow one, which ignores outliers.
+    const double coverage_loss_px =
+        2 * round < options_.correspondence_rounds ? options_.coverage_loss_coarse_px : options_.coverage_loss_px;
     const std::unique_ptr<ceres::Problem> problem =
-        BuildProblem(*this, views, options_, prior, prior_scale, result.parameters.data());
+        BuildProblem(*this, views, options_, prior, prior_scale, coverage_loss_px, result.parameters.data());
     if (problem->NumResidualBlocks() == 0) break;
     ceres::Solver::Options solver;
     solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;

@@ -86,22 +86,44 @@ Eigen::VectorXd Tracker::Initialise(const std::vector<const SilhouetteView*>& vi
     right += projector * CameraCenterInWorld(camera);
   }
   const Eigen::Vector3d centre = Eigen::JacobiSVD<Eigen::Matrix3d>(normal, Eigen::ComputeFullU | Eigen::ComputeFullV).solve(right);
-  // The model is Y-up; turn its up onto the world's, then try headings about it.
+  // The model is Y-up; turn its up onto the world's, then try headings about it, each with the
+  // arms as the model rests and lowered to the sides (people mostly stand with arms down, and
+  // arms raised from a T-pose tend to fold into the torso's silhouette).
   const Eigen::Quaterniond upright = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), world_up_);
+  Pose rest = Pose::Rest(model_);
+  rest.root_translation_m = centre;
+  rest.root_rotation_rad = QuaternionToAxisAngle(upright);
+  std::vector<Pose> starts = {rest, rest};
+  for (const char* arm : {"LeftArm", "RightArm"}) {
+    const std::optional<int> bone = model_.Tree().Find(arm);
+    const std::optional<int> hand = model_.Tree().Find(std::string(arm).substr(0, std::string(arm).size() - 3) + "Hand");
+    if (!bone || !hand) continue;
+    // Of the two turns about the bone's forward axis, the one that brings the hand lower.
+    double lowest = std::numeric_limits<double>::infinity();
+    for (double angle : {-1.2, 1.2}) {
+      Pose trial = starts[1];
+      trial.bone_rotations_rad.col(*bone) = Eigen::Vector3d(0, 0, angle);
+      const double height = JointPositions(model_, shape_, trial).col(*hand).dot(world_up_);
+      if (height < lowest) {
+        lowest = height;
+        starts[1].bone_rotations_rad.col(*bone) = trial.bone_rotations_rad.col(*bone);
+      }
+    }
+  }
   Eigen::VectorXd best;
   *cost = std::numeric_limits<double>::infinity();
   *iterations = 0;
   for (int h = 0; h < options_.heading_candidates; ++h) {
     const double heading = 2 * M_PI * h / options_.heading_candidates;
-    Pose pose = Pose::Rest(model_);
-    pose.root_translation_m = centre;
-    pose.root_rotation_rad = QuaternionToAxisAngle(Eigen::Quaterniond(Eigen::AngleAxisd(heading, world_up_)) * upright);
-    const Eigen::VectorXd start = rig_.FromPose(pose);
-    const PoseFitResult fit = fitter_->Fit(views, start, start, 0.0, options_.init_iterations);
-    *iterations += fit.iterations;
-    if (fit.cost < *cost) {
-      *cost = fit.cost;
-      best = fit.parameters;
+    for (Pose pose : starts) {
+      pose.root_rotation_rad = QuaternionToAxisAngle(Eigen::Quaterniond(Eigen::AngleAxisd(heading, world_up_)) * upright);
+      const Eigen::VectorXd start = rig_.FromPose(pose);
+      const PoseFitResult fit = fitter_->Fit(views, start, start, 0.0, options_.init_iterations);
+      *iterations += fit.iterations;
+      if (fit.cost < *cost) {
+        *cost = fit.cost;
+        best = fit.parameters;
+      }
     }
   }
   return best;

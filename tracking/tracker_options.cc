@@ -17,7 +17,7 @@ bool TrackerOptions::Check() const {
   require(model_points >= 20, "model_points must be at least 20");
   require(contour_samples >= 0, "contour_samples must not be negative");
   require(inside_weight >= 0 && coverage_weight >= 0, "weights must not be negative");
-  require(inside_loss_px > 0 && coverage_loss_px > 0, "loss scales must be positive");
+  require(inside_loss_px > 0 && coverage_loss_px > 0 && coverage_loss_coarse_px > 0, "loss scales must be positive");
   require(coverage_outline_cosine > 0 && coverage_outline_cosine <= 1, "coverage_outline_cosine must be in (0, 1]");
   require(prior_rotation_weight >= 0 && prior_translation_weight >= 0, "prior weights must not be negative");
   require(velocity_damping >= 0 && velocity_damping <= 1, "velocity_damping must be in [0, 1]");
@@ -41,6 +41,7 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("inside_loss_px", &options.inside_loss_px);
   reader.Read("coverage_weight", &options.coverage_weight);
   reader.Read("coverage_loss_px", &options.coverage_loss_px);
+  reader.Read("coverage_loss_coarse_px", &options.coverage_loss_coarse_px);
   reader.Read("coverage_outline_cosine", &options.coverage_outline_cosine);
   reader.Read("prior_rotation_weight", &options.prior_rotation_weight);
   reader.Read("prior_translation_weight", &options.prior_translation_weight);

@@ -17,6 +17,8 @@ struct TrackerOptions {
   double inside_loss_px = 15.0;
   double coverage_weight = 1.0;
   double coverage_loss_px = 8.0;
+  // The coverage loss scale of the first half of the correspondence rounds (coarse to fine).
+  double coverage_loss_coarse_px = 30.0;
   // Coverage correspondences only among model points whose normal makes |cos| ≤ this with the
   // viewing ray (1: all points; 0.35 keeps the outline, which measured worse on the walk).
   double coverage_outline_cosine = 1.0;

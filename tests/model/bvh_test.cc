@@ -2,6 +2,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <map>
@@ -28,7 +29,7 @@ const fs::path kStartHopStop = kCmuDir / "131_03_start_hop_stop.bvh";
 constexpr double kRadiansPerDegree = M_PI / 180.0;
 
 fs::path TestFile(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "mocap_bvh";
+  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_bvh_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir / name;
 }

@@ -4,6 +4,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "core/error.h"
 #include "core/file_util.h"
@@ -20,9 +21,18 @@ const MakeHumanAssets& Assets() {
   return assets;
 }
 
+// The corpus lives for the test process and is removed when it exits.
+struct RemovedAtExit {
+  fs::path folder;
+  ~RemovedAtExit() {
+    std::error_code ignored;
+    fs::remove_all(folder, ignored);
+  }
+};
+
 fs::path SmallCorpus() {
-  static const fs::path folder = [] {
-    const fs::path out = fs::path(::testing::TempDir()) / "mocap_learning_corpus";
+  static const RemovedAtExit corpus{[] {
+    const fs::path out = fs::path(::testing::TempDir()) / ("mocap_learning_corpus_" + std::to_string(::getpid()));
     fs::remove_all(out);
     const std::vector<ScanPose> poses = LoadScanPoses(
         {kData / "makehuman" / "poses" / "standing02.bvh"},
@@ -35,8 +45,8 @@ fs::path SmallCorpus() {
     options.seed = 5;
     WriteScanCorpus(Assets(), poses, options, out, false);
     return out;
-  }();
-  return folder;
+  }()};
+  return corpus.folder;
 }
 
 TEST(LearningTest, LearnedModelBeatsItsStartAndFitsHeldOutSubjects) {
@@ -67,7 +77,7 @@ TEST(LearningTest, LearnedModelBeatsItsStartAndFitsHeldOutSubjects) {
 }
 
 TEST(LearningTest, BadCorporaAreRejectedBeforeLearning) {
-  const fs::path folder = fs::path(::testing::TempDir()) / "mocap_learning_bad";
+  const fs::path folder = fs::path(::testing::TempDir()) / ("mocap_learning_bad_" + std::to_string(::getpid()));
   fs::remove_all(folder);
   fs::copy(SmallCorpus(), folder, fs::copy_options::recursive);
   LearningOptions options;

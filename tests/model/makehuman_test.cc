@@ -4,6 +4,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "core/error.h"
 #include "core/file_util.h"
@@ -131,7 +132,7 @@ TEST(MakeHumanTest, SubjectModelReproducesTheSubjectAtRest) {
 }
 
 TEST(MakeHumanTest, MalformedFilesNameFileAndLine) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "mocap_makehuman";
+  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_makehuman_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   WriteFileAtomically(dir / "bad.target", "# comment\n10 0.1 0.2 0.3\n11 0.1 zero 0.3\n");
   try {

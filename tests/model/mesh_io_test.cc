@@ -2,6 +2,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "core/error.h"
 #include "core/file_util.h"
@@ -12,7 +13,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TestFile(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "mocap_mesh_io";
+  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_mesh_io_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir / name;
 }

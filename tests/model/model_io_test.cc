@@ -2,6 +2,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -15,7 +16,7 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
 fs::path TestFile(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "mocap_model_io";
+  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_model_io_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir / name;
 }

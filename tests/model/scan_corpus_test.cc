@@ -4,6 +4,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -31,7 +32,7 @@ const std::vector<ScanPose>& Poses() {
 }
 
 fs::path TestDir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_corpus_" + name);
+  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_corpus_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }
