@@ -149,7 +149,7 @@ TEST(TrackerTest, FollowsARenderedWalkFromTheSilhouettesAlone) {
   const BodyModel& model = DefaultModel();
   const BodyShape shape = BodyShape::Mean(model);
   RetargetedClip clip = RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, shape, 30);
-  std::vector<Pose> poses(clip.poses.begin() + 10, clip.poses.begin() + 22);
+  std::vector<Pose> poses(clip.poses.begin() + 10, clip.poses.begin() + 18);
   CentreMotion(Eigen::Vector2d(0.3, -0.2), &poses);
   RingRigOptions ring;
   ring.num_cameras = 6;
@@ -162,14 +162,19 @@ TEST(TrackerTest, FollowsARenderedWalkFromTheSilhouettesAlone) {
   render.threads = 2;
   RenderSequence(model, shape, poses, RingRig(ring), render, folder / "seq", false);
 
+  // Fewer size candidates and initial iterations than the defaults keep the test fast (it also
+  // runs under the sanitizers).
   TrackerOptions options;
   options.working_scale = 1.0;
+  options.heading_candidates = 8;
+  options.scale_candidates = 5;
+  options.init_iterations = 20;
   const SequenceTrackStats stats = TrackSequence(folder / "seq", folder / "track", model, DefaultRig(), options, 0, 0);
-  EXPECT_EQ(stats.frames, 12);
-  EXPECT_EQ(stats.tracked, 12);
+  EXPECT_EQ(stats.frames, 8);
+  EXPECT_EQ(stats.tracked, 8);
   const Evaluation evaluation = Evaluate(ReadGroundTruth(folder / "seq"), ReadTrack(folder / "track"), {});
-  EXPECT_EQ(evaluation.scored_frames, 12);
-  // Measured 50.7 mm (2026-12-14); the bound leaves room for other compilers and CPUs.
+  EXPECT_EQ(evaluation.scored_frames, 8);
+  // Measured 46.6 mm (2026-12-14); the bound leaves room for other compilers and CPUs.
   std::printf("tracked walk: MPJPE %.1f mm, PA-MPJPE %.1f mm\n", evaluation.mpjpe_mm, evaluation.pa_mpjpe_mm);
   EXPECT_LT(evaluation.mpjpe_mm, 70.0);
   EXPECT_TRUE(fs::exists(folder / "track" / "summary.json"));
