@@ -80,18 +80,26 @@ Calibration ScaleCalibration(const Calibration& calibration, double factor) {
   return scaled;
 }
 
-Eigen::Vector3d RigFocus(const Calibration& calibration) {
-  // Σ (I − d dᵀ)(p − c) = 0 over the axes through centres c with directions d.
+Eigen::Vector3d ClosestPointToLines(const std::vector<Eigen::Vector3d>& origins,
+                                    const std::vector<Eigen::Vector3d>& directions) {
+  // Σ (I − d dᵀ)(p − o) = 0 over the lines through o along d.
   Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
   Eigen::Vector3d right = Eigen::Vector3d::Zero();
-  for (const Camera& camera : calibration.cameras) {
-    const Eigen::Vector3d centre = CameraCenterInWorld(camera);
-    const Eigen::Vector3d direction = camera.cam_from_world.rotation.conjugate() * Eigen::Vector3d::UnitZ();
-    const Eigen::Matrix3d projector = Eigen::Matrix3d::Identity() - direction * direction.transpose();
+  for (size_t i = 0; i < origins.size(); ++i) {
+    const Eigen::Matrix3d projector = Eigen::Matrix3d::Identity() - directions[i] * directions[i].transpose();
     normal += projector;
-    right += projector * centre;
+    right += projector * origins[i];
   }
   return Eigen::JacobiSVD<Eigen::Matrix3d>(normal, Eigen::ComputeFullU | Eigen::ComputeFullV).solve(right);
+}
+
+Eigen::Vector3d RigFocus(const Calibration& calibration) {
+  std::vector<Eigen::Vector3d> centres, axes;
+  for (const Camera& camera : calibration.cameras) {
+    centres.push_back(CameraCenterInWorld(camera));
+    axes.push_back(camera.cam_from_world.rotation.conjugate() * Eigen::Vector3d::UnitZ());
+  }
+  return ClosestPointToLines(centres, axes);
 }
 
 }  // namespace mocap

@@ -2,6 +2,8 @@
 // a calibration scaled to another image size, and the point a rig looks at.
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "core/calibration.h"
@@ -29,6 +31,10 @@ Calibration RingRig(const RingRigOptions& options);
 // and principal points scaled so that a world point lands on the scaled pixel). Throws
 // std::invalid_argument for a non-positive factor.
 Calibration ScaleCalibration(const Calibration& calibration, double factor);
+
+// The point closest (least squares) to lines through `origins` along unit `directions`.
+Eigen::Vector3d ClosestPointToLines(const std::vector<Eigen::Vector3d>& origins,
+                                    const std::vector<Eigen::Vector3d>& directions);
 
 // The point closest (least squares) to every camera's optical axis: where the rig looks.
 Eigen::Vector3d RigFocus(const Calibration& calibration);

@@ -74,18 +74,14 @@ std::vector<double> Tracker::SilhouetteIoU(const Eigen::VectorXd& parameters, co
 
 Eigen::VectorXd Tracker::Initialise(const std::vector<const SilhouetteView*>& views, double* cost, int* iterations) const {
   // Where the silhouettes' centroid rays meet.
-  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d right = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> centres, rays;
   for (const SilhouetteView* view : views) {
     const cv::Moments moments = cv::moments(view->Mask(), true);
     const Eigen::Vector2d centroid(moments.m10 / moments.m00, moments.m01 / moments.m00);
-    const Camera& camera = view->GetCamera();
-    const Eigen::Vector3d direction = BackProjectRayInWorld(camera, centroid);
-    const Eigen::Matrix3d projector = Eigen::Matrix3d::Identity() - direction * direction.transpose();
-    normal += projector;
-    right += projector * CameraCenterInWorld(camera);
+    centres.push_back(CameraCenterInWorld(view->GetCamera()));
+    rays.push_back(BackProjectRayInWorld(view->GetCamera(), centroid));
   }
-  const Eigen::Vector3d centre = Eigen::JacobiSVD<Eigen::Matrix3d>(normal, Eigen::ComputeFullU | Eigen::ComputeFullV).solve(right);
+  const Eigen::Vector3d centre = ClosestPointToLines(centres, rays);
   // The model is Y-up; turn its up onto the world's, then try headings about it, each with the
   // arms as the model rests and lowered to the sides (people mostly stand with arms down, and
   // arms raised from a T-pose tend to fold into the torso's silhouette).
