@@ -5,3 +5,6 @@ target_link_libraries(skinning_bench PRIVATE mocap_model mocap_warnings benchmar
 add_executable(render_bench render_bench.cc)
 target_link_libraries(render_bench PRIVATE mocap_capture mocap_warnings benchmark::benchmark)
 target_compile_definitions(render_bench PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
+add_executable(silhouette_bench silhouette_bench.cc)
+target_link_libraries(silhouette_bench PRIVATE mocap_capture mocap_warnings benchmark::benchmark)
+target_compile_definitions(silhouette_bench PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")

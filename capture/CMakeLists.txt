@@ -1,15 +1,22 @@
 # mocap_capture: frame sources, synchronisation, calibration import, silhouettes, the software
 # rasteriser that draws meshes into images, and synthetic sequences rendered with it.
 add_library(mocap_capture
+  background_model.cc
   camera_rig.cc
   contact_sheet.cc
+  frame_source.cc
   image_util.cc
   mask_noise.cc
   plot.cc
+  recording.cc
   mesh_render.cc
+  multi_camera_reader.cc
   sequence.cc
   sequence_render.cc
+  sequence_silhouettes.cc
+  silhouette.cc
+  visual_hull.cc
 )
 target_link_libraries(mocap_capture
-  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
+  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_video
   PRIVATE mocap_warnings)

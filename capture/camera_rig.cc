@@ -64,16 +64,34 @@ Calibration RingRig(const RingRigOptions& options) {
   return calibration;
 }
 
+namespace {
+
+// Pixel centres at integers: a pixel x maps to (x + 0.5)·factor − 0.5.
+void ScaleIntrinsics(double x_factor, double y_factor, CameraIntrinsics* k) {
+  k->fx *= x_factor;
+  k->fy *= y_factor;
+  k->cx = (k->cx + 0.5) * x_factor - 0.5;
+  k->cy = (k->cy + 0.5) * y_factor - 0.5;
+}
+
+}  // namespace
+
+Camera ResizeCameraImage(const Camera& camera, int width_px, int height_px) {
+  if (width_px <= 0 || height_px <= 0) throw std::invalid_argument("ResizeCameraImage: the size must be positive");
+  Camera resized = camera;
+  CameraIntrinsics& k = resized.intrinsics;
+  ScaleIntrinsics(static_cast<double>(width_px) / k.width_px, static_cast<double>(height_px) / k.height_px, &k);
+  k.width_px = width_px;
+  k.height_px = height_px;
+  return resized;
+}
+
 Calibration ScaleCalibration(const Calibration& calibration, double factor) {
   if (!(factor > 0) || !std::isfinite(factor)) throw std::invalid_argument("ScaleCalibration: the factor must be positive");
   Calibration scaled = calibration;
   for (Camera& camera : scaled.cameras) {
     CameraIntrinsics& k = camera.intrinsics;
-    // Pixel centres at integers: a pixel x maps to (x + 0.5)·factor − 0.5.
-    k.fx *= factor;
-    k.fy *= factor;
-    k.cx = (k.cx + 0.5) * factor - 0.5;
-    k.cy = (k.cy + 0.5) * factor - 0.5;
+    ScaleIntrinsics(factor, factor, &k);
     k.width_px = static_cast<int>(std::lround(k.width_px * factor));
     k.height_px = static_cast<int>(std::lround(k.height_px * factor));
   }

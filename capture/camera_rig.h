@@ -32,6 +32,12 @@ Calibration RingRig(const RingRigOptions& options);
 // std::invalid_argument for a non-positive factor.
 Calibration ScaleCalibration(const Calibration& calibration, double factor);
 
+// The camera for its image resized to width_px × height_px, each axis by its own factor (the
+// Pose2Sim recording's 1080-wide videos are its 1088-wide calibrated images scaled
+// horizontally, not cropped: see data/pose2sim/README.md). Throws std::invalid_argument for a
+// non-positive size.
+Camera ResizeCameraImage(const Camera& camera, int width_px, int height_px);
+
 // The point closest (least squares) to lines through `origins` along unit `directions`.
 Eigen::Vector3d ClosestPointToLines(const std::vector<Eigen::Vector3d>& origins,
                                     const std::vector<Eigen::Vector3d>& directions);

@@ -4,8 +4,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 
+#include "capture/frame_source.h"
 #include "capture/image_util.h"
 #include "capture/sequence.h"
 #include "core/error.h"
@@ -15,37 +15,23 @@ namespace mocap {
 namespace fs = std::filesystem;
 
 std::vector<cv::Mat> ReadColourFrames(const fs::path& sequence, const std::string& camera, const std::vector<int>& frames) {
+  std::unique_ptr<FrameSource> source = std::move(OpenSequenceSources(sequence, {camera}, 30).front());
   std::vector<cv::Mat> images;
-  for (const char* extension : {".avi", ".mp4", ".mkv", ".mov"}) {
-    const fs::path video = sequence / "videos" / (camera + extension);
-    if (!fs::exists(video)) continue;
-    cv::VideoCapture capture(video.string(), cv::CAP_FFMPEG);
-    if (!capture.isOpened()) throw InputError(video.string() + ": cannot open the video");
-    int position = 0;
-    cv::Mat image;
-    for (int frame : frames) {
-      while (position <= frame) {
-        if (!capture.read(image)) {
-          throw InputError(video.string() + ": cannot decode frame " + std::to_string(position));
-        }
-        ++position;
-      }
-      images.push_back(image.clone());
+  Frame frame = source->Read();
+  for (int wanted : frames) {
+    while (frame.status != FrameStatus::kEnd && frame.index < wanted) frame = source->Read();
+    if (frame.status != FrameStatus::kOk || frame.index != wanted) {
+      throw InputError(sequence.string() + ": camera " + camera + " has no decodable frame " + std::to_string(wanted) +
+                       (frame.reason.empty() ? "" : " (" + frame.reason + ")"));
     }
-    return images;
-  }
-  for (int frame : frames) {
-    fs::path path = sequence / "images" / camera / FrameFileName(frame, "png");
-    if (!fs::exists(path)) path.replace_extension(".jpg");
-    const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
-    if (image.empty()) throw InputError(path.string() + ": missing or unreadable (and no video for " + camera + ")");
-    images.push_back(image);
+    images.push_back(frame.image.clone());
   }
   return images;
 }
 
 cv::Mat SequenceContactSheet(const fs::path& sequence, const std::vector<std::string>& cameras,
-                             const std::vector<int>& frames, int tile_height_px) {
+                             const std::vector<int>& frames, int tile_height_px, const fs::path& masks_dir) {
+  const fs::path masks = masks_dir.empty() ? sequence / "masks" : masks_dir;
   std::vector<cv::Mat> tiles;
   std::vector<std::string> labels;
   cv::Size tile_size;
@@ -53,7 +39,7 @@ cv::Mat SequenceContactSheet(const fs::path& sequence, const std::vector<std::st
     const std::vector<cv::Mat> images = ReadColourFrames(sequence, camera, frames);
     for (size_t i = 0; i < frames.size(); ++i) {
       cv::Mat tile = images[i].clone();
-      const cv::Mat mask = cv::imread(MaskPath(sequence, camera, frames[i]).string(), cv::IMREAD_GRAYSCALE);
+      const cv::Mat mask = cv::imread(MaskFile(masks, camera, frames[i]).string(), cv::IMREAD_GRAYSCALE);
       if (!mask.empty() && mask.size() == tile.size()) {
         std::vector<std::vector<cv::Point>> contours;
         cv::findContours(mask > 127, contours, cv::RETR_LIST, cv::CHAIN_APPROX_SIMPLE);

@@ -16,8 +16,10 @@ std::vector<cv::Mat> ReadColourFrames(const std::filesystem::path& sequence, con
                                       const std::vector<int>& frames);
 
 // A grid (a row per camera, a column per frame) of colour frames scaled to `tile_height_px`,
-// each with the outline of masks/<camera>/<frame>.png in green when it exists.
+// each with the outline of <masks_dir>/<camera>/<frame>.png in green when it exists
+// (`masks_dir` empty: the sequence's masks/).
 cv::Mat SequenceContactSheet(const std::filesystem::path& sequence, const std::vector<std::string>& cameras,
-                             const std::vector<int>& frames, int tile_height_px);
+                             const std::vector<int>& frames, int tile_height_px,
+                             const std::filesystem::path& masks_dir = {});
 
 }  // namespace mocap

@@ -1,7 +1,10 @@
 #include "capture/sequence.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 
 #include <nlohmann/json.hpp>
 
@@ -20,13 +23,48 @@ std::string FrameFileName(int frame, const std::string& extension) {
 }
 
 fs::path MaskPath(const fs::path& sequence, const std::string& camera, int frame) {
-  return sequence / "masks" / camera / FrameFileName(frame, "png");
+  return MaskFile(sequence / "masks", camera, frame);
+}
+
+fs::path MaskFile(const fs::path& masks_dir, const std::string& camera, int frame) {
+  return masks_dir / camera / FrameFileName(frame, "png");
 }
 
 fs::path VideoPath(const fs::path& sequence, const std::string& camera) { return sequence / "videos" / (camera + ".avi"); }
 
 fs::path BackgroundPath(const fs::path& sequence, const std::string& camera) {
   return sequence / "background" / (camera + ".png");
+}
+
+namespace {
+
+std::string Lowercase(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
+  return text;
+}
+
+std::optional<fs::path> FindWithExtension(const fs::path& stem, std::initializer_list<const char*> extensions) {
+  for (const char* extension : extensions) {
+    fs::path path = stem;
+    path += extension;
+    if (fs::exists(path)) return path;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+bool IsVideoExtension(const std::string& extension) {
+  const std::string lower = Lowercase(extension);
+  return lower == ".mp4" || lower == ".avi" || lower == ".mkv" || lower == ".mov";
+}
+
+std::optional<fs::path> FindVideo(const fs::path& sequence, const std::string& camera) {
+  return FindWithExtension(sequence / "videos" / camera, {".mp4", ".avi", ".mkv", ".mov"});
+}
+
+std::optional<fs::path> FindBackground(const fs::path& sequence, const std::string& camera) {
+  return FindWithExtension(sequence / "background" / camera, {".png", ".jpg", ".jpeg"});
 }
 
 

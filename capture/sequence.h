@@ -16,6 +16,7 @@
 
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,8 +25,16 @@
 namespace mocap {
 
 std::filesystem::path MaskPath(const std::filesystem::path& sequence, const std::string& camera, int frame);
+// <masks_dir>/<camera>/<frame:06d>.png: a mask outside a sequence's own masks/ folder.
+std::filesystem::path MaskFile(const std::filesystem::path& masks_dir, const std::string& camera, int frame);
 std::filesystem::path VideoPath(const std::filesystem::path& sequence, const std::string& camera);
 std::filesystem::path BackgroundPath(const std::filesystem::path& sequence, const std::string& camera);
+// The existing videos/<camera>.<mp4|avi|mkv|mov> of a camera, if any.
+std::optional<std::filesystem::path> FindVideo(const std::filesystem::path& sequence, const std::string& camera);
+// The existing background/<camera>.<png|jpg> plate of a camera, if any.
+std::optional<std::filesystem::path> FindBackground(const std::filesystem::path& sequence, const std::string& camera);
+// Whether a file extension (with its dot, any case) is one of the video containers above.
+bool IsVideoExtension(const std::string& extension);
 // "000012.png" style name of a frame's image.
 std::string FrameFileName(int frame, const std::string& extension);
 

@@ -6,6 +6,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "capture/silhouette.h"
+
 namespace mocap {
 
 SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int contour_samples) : camera_(camera) {
@@ -14,12 +16,8 @@ SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int co
   }
   mask_ = mask > 127;
   area_px_ = cv::countNonZero(mask_);
-  cv::Mat outside = ~mask_, distance;
-  if (area_px_ > 0) {
-    cv::distanceTransform(outside, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
-  } else {
-    distance = cv::Mat(mask.size(), CV_32F, cv::Scalar(0));
-  }
+  // Exact everywhere: the tracker's inside term follows the gradient from far away too.
+  const cv::Mat distance = OutsideDistanceTransform(mask_, /*margin_px=*/-1);
   distance_.resize(static_cast<size_t>(mask.rows) * mask.cols);
   for (int y = 0; y < mask.rows; ++y) {
     const float* row = distance.ptr<float>(y);

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "capture/sequence_silhouettes.h"
 #include "model/rig.h"
 #include "tracking/tracker_options.h"
 #include "tests/model/test_models.h"
@@ -24,6 +25,8 @@ TEST(ConfigsTest, EveryConfigLoads) {
       EXPECT_NO_THROW(Rig(testing::SmallBody(), ReadRigConfig(path)));
     } else if (path.filename() == "tracker.json") {
       EXPECT_NO_THROW(ReadTrackerOptions(path));
+    } else if (path.filename() == "silhouettes.json") {
+      EXPECT_NO_THROW(ReadSilhouetteOptions(path));
     } else {
       ADD_FAILURE() << "no loader for this config: add it to tests/e2e/configs_test.cc";
     }
