@@ -1,6 +1,7 @@
 # mocap_capture: frame sources, synchronisation, calibration import, silhouettes, the software
 # rasteriser that draws meshes into images, and synthetic sequences rendered with it.
 add_library(mocap_capture
+  calibration_import.cc
   camera_rig.cc
   contact_sheet.cc
   image_util.cc
@@ -12,4 +13,4 @@ add_library(mocap_capture
 )
 target_link_libraries(mocap_capture
   PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
-  PRIVATE mocap_warnings)
+  PRIVATE mocap_warnings LibXml2::LibXml2)
