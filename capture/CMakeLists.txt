@@ -1,6 +1,7 @@
 # mocap_capture: frame sources, synchronisation, calibration import, silhouettes, the software
 # rasteriser that draws meshes into images, and synthetic sequences rendered with it.
 add_library(mocap_capture
+  calibration_check.cc
   calibration_import.cc
   camera_rig.cc
   contact_sheet.cc
