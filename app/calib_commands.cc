@@ -2,9 +2,11 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 
+#include "capture/calibration_check.h"
 #include "capture/calibration_import.h"
 #include "core/calibration.h"
 #include "core/error.h"
@@ -88,6 +90,68 @@ CommandRunner DefineCalibConvert(CLI::App* command) {
   };
 }
 
+CommandRunner DefineCalibCheck(CLI::App* command) {
+  struct Options {
+    std::string calibration;
+    std::string sequence;
+    std::string write;
+    bool force = false;
+  };
+  auto options = std::make_shared<Options>();
+  command->add_option("CALIBRATION", options->calibration,
+                      "Calibration in any format calib convert reads")
+      ->required();
+  command->add_option("SEQUENCE", options->sequence,
+                      "Sequence folder with videos/<camera>.<ext> or images/<camera>/")
+      ->required();
+  command->add_option("--write", options->write,
+                      "Write the calibration with the image-size decisions applied (atomic)");
+  command->add_flag("--force", options->force, "Replace an existing --write file");
+  command->footer(
+      "Matches the calibration's cameras to the sequence's videos (by name, by name without\n"
+      "'_', or by sorted order with a warning), reports cameras without a video and videos\n"
+      "without a camera, and compares calibrated and decoded image sizes. A video that differs\n"
+      "by less than a 16 px macroblock is the calibrated image cut or padded at the right/bottom\n"
+      "by the encoder (same pixels, new size); other differences are reported and left alone.\n"
+      "Exit code 1 when something is unmatched or unresolved.\n"
+      "Example: mocap calib check data/pose2sim/calibration/Calib_qualisys.toml \\\n"
+      "             ../shared/data/pose2sim/balancing --write out/balancing/calibration.toml");
+  return [options]() {
+    if (!options->write.empty() && fs::exists(options->write) && !options->force) {
+      throw InputError(options->write + ": exists; pass --force to replace it");
+    }
+    const Calibration calibration = ImportCalibration(options->calibration);
+    const CameraSourceMatch match = MatchCamerasToVideos(calibration, options->sequence);
+    std::map<std::string, ImageSize> actual_by_camera;
+    for (const CameraSource& source : match.matched) {
+      actual_by_camera[source.camera] = SourceImageSize(source.path);
+      std::printf("  %-12s <- %s (%dx%d)\n", source.camera.c_str(), source.path.string().c_str(),
+                  actual_by_camera[source.camera].width_px,
+                  actual_by_camera[source.camera].height_px);
+    }
+    for (const std::string& camera : match.cameras_without_source) {
+      std::printf("  camera %s: no video or image folder\n", camera.c_str());
+    }
+    for (const std::string& source : match.sources_without_camera) {
+      std::printf("  video %s: no camera in the calibration\n", source.c_str());
+    }
+    const std::vector<ImageSizeMismatch> mismatches =
+        CheckImageSizes(calibration, actual_by_camera);
+    bool unresolved = false;
+    for (const ImageSizeMismatch& mismatch : mismatches) {
+      std::printf("  %s\n", mismatch.explanation.c_str());
+      unresolved |= mismatch.decision == ImageSizeDecision::kUnresolved;
+    }
+    if (!options->write.empty()) {
+      WriteCalibrationToml(ApplyImageSizeDecisions(calibration, mismatches), options->write);
+      std::printf("wrote %s\n", options->write.c_str());
+    }
+    const bool complete = match.cameras_without_source.empty() &&
+                          match.sources_without_camera.empty() && !unresolved;
+    return complete ? kExitOk : kExitFailure;
+  };
+}
+
 }  // namespace
 
 CommandRunner DefineCalib(CLI::App* command) {
@@ -97,8 +161,13 @@ CommandRunner DefineCalib(CLI::App* command) {
       "convert", "Convert an EasyMocap or Qualisys calibration to calibration.toml");
   const CommandRunner run_convert = DefineCalibConvert(convert);
   convert->callback([runner, run_convert]() { *runner = run_convert; });
+  CLI::App* check = command->add_subcommand(
+      "check", "Match a calibration's cameras to a sequence's videos and check image sizes");
+  const CommandRunner run_check = DefineCalibCheck(check);
+  check->callback([runner, run_check]() { *runner = run_check; });
   command->footer(
-      "Example: mocap calib convert data/pose2sim/calibration/Calib.qca.txt out/calibration.toml");
+      "Example: mocap calib convert data/pose2sim/calibration/Calib.qca.txt out/calibration.toml\n"
+      "         mocap calib check out/calibration.toml ../shared/data/pose2sim/balancing");
   return [runner]() { return (*runner)(); };
 }
 

@@ -33,7 +33,7 @@ const std::vector<Command>& Commands() {
       {"retarget", "Retarget a BVH clip onto a MakeHuman subject, one frame JSON per frame",
        DefineRetarget},
       {"render", "Render a synthetic multi-view sequence with ground truth", DefineRender},
-      {"calib", "Calibrations of other tools: convert to calibration.toml", DefineCalib},
+      {"calib", "Calibrations: convert to calibration.toml, check against videos", DefineCalib},
       {"track", "Track a sequence: pose from multi-view silhouettes", DefineTrack},
       {"eval", "Score a track against a sequence's ground truth", DefineEval},
   };
