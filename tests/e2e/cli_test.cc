@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <gtest/gtest.h>
 
+#include "core/calibration.h"
 #include "core/file_util.h"
 #include "model/mesh_io.h"
 
@@ -47,7 +48,7 @@ TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   EXPECT_EQ(help.exit_code, 0);
   for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh", "makehuman-pack",
                               "makehuman-subject", "synth-scans", "scan-sheet", "retarget", "learn", "fit-scan",
-                              "render", "track", "eval"}) {
+                              "render", "track", "eval", "calib"}) {
     EXPECT_THAT(help.output, HasSubstr(command));
     const RunResult command_help = RunMocap(std::string(command) + " --help");
     EXPECT_EQ(command_help.exit_code, 0) << command;
@@ -210,6 +211,40 @@ TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
 
   EXPECT_EQ(RunMocap("no-such-command").exit_code, 2);
   EXPECT_EQ(RunMocap("synth-model --out " + (dir / "m.mbm").string() + " --rings 3").exit_code, 2);
+}
+
+TEST(CliTest, CalibConvertWritesTheLaboratoryTomlAndNothingOnBadInput) {
+  const fs::path dir = TestDir("calib");
+  fs::create_directories(dir);
+  const fs::path calibration = fs::path(MOCAP_SOURCE_DIR) / "data" / "pose2sim" / "calibration";
+  const RunResult convert = RunMocap("calib convert " + (calibration / "Calib.qca.txt").string() +
+                                     " " + (dir / "calibration.toml").string());
+  EXPECT_EQ(convert.exit_code, 0) << convert.output;
+  EXPECT_THAT(convert.output, HasSubstr("4 cameras"));
+  EXPECT_THAT(convert.output, HasSubstr("[cam_04] cam04"));
+  const Calibration written = ReadCalibrationToml(dir / "calibration.toml");
+  const Calibration lab = ReadCalibrationToml(calibration / "Calib_qualisys.toml");
+  ASSERT_EQ(written.cameras.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(written.cameras[i].intrinsics.fx, lab.cameras[i].intrinsics.fx, 1e-12);
+    EXPECT_LT((written.cameras[i].cam_from_world.translation -
+               lab.cameras[i].cam_from_world.translation).norm(), 1e-12);
+  }
+
+  // An existing OUT is kept without --force; a broken input writes nothing.
+  const RunResult again = RunMocap("calib convert " + (calibration / "Calib.qca.txt").string() +
+                                   " " + (dir / "calibration.toml").string());
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_THAT(again.output, HasSubstr("pass --force"));
+  std::string qca = ReadFileToString(calibration / "Calib.qca.txt");
+  qca.replace(qca.find("<transform "), 11, "<transfrom ");
+  WriteFileAtomically(dir / "broken.qca.txt", qca);
+  const RunResult broken = RunMocap("calib convert " + (dir / "broken.qca.txt").string() + " " +
+                                    (dir / "out.toml").string());
+  EXPECT_EQ(broken.exit_code, 2);
+  EXPECT_THAT(broken.output, HasSubstr("broken.qca.txt"));
+  EXPECT_THAT(broken.output, HasSubstr("camera 'cam01'"));
+  EXPECT_FALSE(fs::exists(dir / "out.toml"));
 }
 
 }  // namespace
