@@ -2,7 +2,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -13,6 +12,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "core/error.h"
+#include "tests/capture/test_folder.h"
 
 namespace mocap {
 namespace {
@@ -23,25 +23,10 @@ using ::testing::HasSubstr;
 
 const char kLabTomlPath[] = MOCAP_SOURCE_DIR "/data/pose2sim/calibration/Calib_qualisys.toml";
 
-class CalibrationCheckTest : public ::testing::Test {
+class CalibrationCheckTest : public testing::TestFolderTest {
  protected:
-  void SetUp() override {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    folder_ = fs::temp_directory_path() / ("mocap_calibration_check_test_" +
-                                           std::string(info->name()) + "_" +
-                                           std::to_string(::getpid()));
-    fs::remove_all(folder_);
-    fs::create_directories(folder_);
-  }
-  void TearDown() override { fs::remove_all(folder_); }
-
   // An empty file folder_/relative (matching looks at names only).
-  void Touch(const std::string& relative) const {
-    fs::create_directories((folder_ / relative).parent_path());
-    std::ofstream(folder_ / relative) << "";
-  }
-
-  fs::path folder_;
+  void Touch(const std::string& relative) const { Write(relative, ""); }
 };
 
 // The Pose2Sim recording: cam01/cam02 decode 1080x1920 (H.264 coded 1088 wide, cropped 8 at the

@@ -2,13 +2,11 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <string>
 
@@ -18,6 +16,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/rotation.h"
+#include "tests/capture/test_folder.h"
 
 namespace mocap {
 namespace {
@@ -29,28 +28,7 @@ using ::testing::HasSubstr;
 const char kQualisysPath[] = MOCAP_SOURCE_DIR "/data/pose2sim/calibration/Calib.qca.txt";
 const char kLabTomlPath[] = MOCAP_SOURCE_DIR "/data/pose2sim/calibration/Calib_qualisys.toml";
 
-// A fresh folder per test case and process (ctest runs cases in parallel).
-class CalibrationImportTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    folder_ = fs::temp_directory_path() / ("mocap_calibration_import_test_" +
-                                           std::string(info->name()) + "_" +
-                                           std::to_string(::getpid()));
-    fs::remove_all(folder_);
-    fs::create_directories(folder_);
-  }
-  void TearDown() override { fs::remove_all(folder_); }
-
-  // Writes `text` to folder_/name and returns the path.
-  fs::path Write(const std::string& name, const std::string& text) const {
-    const fs::path path = folder_ / name;
-    std::ofstream(path) << text;
-    return path;
-  }
-
-  fs::path folder_;
-};
+using CalibrationImportTest = testing::TestFolderTest;
 
 // Two cameras with every intrinsic non-trivial and poses far from identity.
 Calibration KnownCalibration() {
