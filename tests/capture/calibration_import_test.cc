@@ -62,16 +62,18 @@ struct EasyMocapOmissions {
   bool rotation_matrix = false;
   bool translation = false;
   bool intrinsic_matrix = false;
+  bool image_size = false;
 };
 
 // Omissions with the named keys left out.
 EasyMocapOmissions Omit(bool rodrigues, bool rotation_matrix, bool translation,
-                        bool intrinsic_matrix) {
+                        bool intrinsic_matrix, bool image_size = false) {
   EasyMocapOmissions omissions;
   omissions.rodrigues = rodrigues;
   omissions.rotation_matrix = rotation_matrix;
   omissions.translation = translation;
   omissions.intrinsic_matrix = intrinsic_matrix;
+  omissions.image_size = image_size;
   return omissions;
 }
 
@@ -91,7 +93,9 @@ void WriteEasyMocap(const Calibration& calibration, const fs::path& folder,
     const cv::Mat dist = (cv::Mat_<double>(1, 5) << in.k1, in.k2, in.p1, in.p2, in.k3);
     if (!omit.intrinsic_matrix) intri << "K_" + camera.name << k;
     intri << "dist_" + camera.name << dist;
-    intri << "H_" + camera.name << in.height_px << "W_" + camera.name << in.width_px;
+    if (!omit.image_size) {
+      intri << "H_" + camera.name << in.height_px << "W_" + camera.name << in.width_px;
+    }
     cv::Mat rodrigues;
     cv::Mat rotation;
     cv::Mat translation;
@@ -162,6 +166,15 @@ TEST_F(CalibrationImportTest, BrokenEasyMocapFilesNameFileCameraAndProblem) {
   WriteEasyMocap(known, folder_, Omit(true, true, false, false));
   EXPECT_THAT(InputErrorOf([&] { ImportCalibration(folder_); }),
               AllOf(HasSubstr("extri.yml"), HasSubstr("neither R_1 nor Rot_1")));
+
+  // No W_/H_: an error unless a size is given for such cameras.
+  WriteEasyMocap(known, folder_, Omit(false, false, false, false, true));
+  EXPECT_THAT(InputErrorOf([&] { ImportCalibration(folder_); }),
+              AllOf(HasSubstr("intri.yml"), HasSubstr("camera '1'"), HasSubstr("image size")));
+  CalibrationImportOptions options;
+  options.easymocap.width_px_when_missing = 1280;
+  options.easymocap.height_px_when_missing = 720;
+  EXPECT_EQ(ImportCalibration(folder_, options).cameras.at(1).intrinsics.height_px, 720);
 
   // A non-finite focal length.
   Calibration with_nan = known;
