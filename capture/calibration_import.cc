@@ -403,8 +403,15 @@ bool NaturalLess(const std::string& a, const std::string& b) {
       size_t end_b = j;
       while (end_a < a.size() && std::isdigit(static_cast<unsigned char>(a[end_a]))) ++end_a;
       while (end_b < b.size() && std::isdigit(static_cast<unsigned char>(b[end_b]))) ++end_b;
-      const unsigned long long number_a = std::stoull(a.substr(i, end_a - i));
-      const unsigned long long number_b = std::stoull(b.substr(j, end_b - j));
+      // Compare the digit runs as numbers of any length: without leading zeros, the shorter
+      // is smaller, else the first differing digit decides.
+      size_t start_a = i;
+      size_t start_b = j;
+      while (start_a + 1 < end_a && a[start_a] == '0') ++start_a;
+      while (start_b + 1 < end_b && b[start_b] == '0') ++start_b;
+      const std::string number_a = a.substr(start_a, end_a - start_a);
+      const std::string number_b = b.substr(start_b, end_b - start_b);
+      if (number_a.size() != number_b.size()) return number_a.size() < number_b.size();
       if (number_a != number_b) return number_a < number_b;
       i = end_a;
       j = end_b;

@@ -256,6 +256,19 @@ TEST_F(CalibrationImportTest, QualisysPlainDistortionOption) {
   EXPECT_DOUBLE_EQ(imported.cameras.at(0).intrinsics.p2, 0.00069);
 }
 
+TEST_F(CalibrationImportTest, QualisysCamerasInNaturalOrderOfSerialsVideoCamerasOnly) {
+  std::string text = ReadFileToString(kQualisysPath);
+  text.replace(text.find("serial=\"cam01\""), 14, "serial=\"cam10\"");
+  text.replace(text.find("serial=\"cam02\""), 14, "serial=\"cam2\"");
+  text.replace(text.find("model=\"none\" point-count=\"999999999\" serial=\"cam03\""), 12,
+               "model=\"Miqus M3\"");
+  const Calibration imported = ImportCalibration(Write("renamed.qca.txt", text));
+  ASSERT_EQ(imported.cameras.size(), 3u);  // cam03 is a marker camera now
+  EXPECT_EQ(imported.cameras[0].name, "cam2");
+  EXPECT_EQ(imported.cameras[1].name, "cam04");
+  EXPECT_EQ(imported.cameras[2].name, "cam10");
+}
+
 TEST_F(CalibrationImportTest, BrokenQualisysFilesNameFileCameraAndProblem) {
   const std::string original = ReadFileToString(kQualisysPath);
   // Replaces the first `from` of the real file by `to` and imports it.
