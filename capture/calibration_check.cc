@@ -200,7 +200,9 @@ ImageSize SourceImageSize(const fs::path& video_or_image_folder) {
   }
   cv::VideoCapture video;
   try {
-    video.open(video_or_image_folder.string());
+    // FFmpeg only: with CAP_ANY a file FFmpeg cannot read is offered to camera backends
+    // (FireWire, V4L), which probe USB devices and leak doing so.
+    video.open(video_or_image_folder.string(), cv::CAP_FFMPEG);
   } catch (const cv::Exception& error) {
     throw InputError(video_or_image_folder.string() + ": cannot be opened as a video: " +
                      error.msg);
