@@ -112,7 +112,8 @@ class YamlFile {
     return matrix;
   }
 
-  // Like Matrix, with a required shape; `rows` x `cols` or its transpose when `vector_ok`.
+  // Like Matrix, with a required shape: `rows` x `cols`, or any shape with as many entries when
+  // that is a vector (a 3x1 written as 1x3).
   std::optional<Eigen::MatrixXd> SizedMatrix(const std::string& key, const std::string& camera,
                                              int rows, int cols) const {
     std::optional<Eigen::MatrixXd> matrix = Matrix(key, camera);
@@ -182,8 +183,8 @@ CameraIntrinsics ReadEasyMocapIntrinsics(const YamlFile& intri, const std::strin
   intrinsics.cx = k(0, 2);
   intrinsics.cy = k(1, 2);
 
-  // dist: k1 k2 p1 p2 [k3]; missing means no distortion? No: EasyMocap always writes it, so a
-  // missing one is more likely a broken file.
+  // dist: k1 k2 p1 p2 [k3]. EasyMocap always writes it, so a missing one means a broken file,
+  // not "no distortion".
   const std::optional<Eigen::MatrixXd> dist = intri.Matrix("dist_" + name, name);
   if (!dist) FailCamera(intri.path(), name, "dist_" + name + " is missing");
   if (dist->size() != 4 && dist->size() != 5) {
