@@ -1,6 +1,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "app/calib_commands.h"
 #include "app/capture_commands.h"
 #include "app/command.h"
 #include "app/corpus_commands.h"
@@ -36,6 +37,7 @@ const std::vector<Command>& Commands() {
       {"silhouettes", "Make a sequence's silhouettes (masks) from its video, with a contact sheet",
        DefineSilhouettes},
       {"record", "Record live V4L2 cameras into a sequence folder", DefineRecord},
+      {"calib", "Calibrations: convert to calibration.toml, check against videos", DefineCalib},
       {"track", "Track a sequence: pose from multi-view silhouettes", DefineTrack},
       {"eval", "Score a track against a sequence's ground truth", DefineEval},
   };

@@ -2,6 +2,8 @@
 # rasteriser that draws meshes into images, and synthetic sequences rendered with it.
 add_library(mocap_capture
   background_model.cc
+  calibration_check.cc
+  calibration_import.cc
   camera_rig.cc
   contact_sheet.cc
   frame_source.cc
@@ -19,4 +21,4 @@ add_library(mocap_capture
 )
 target_link_libraries(mocap_capture
   PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_video
-  PRIVATE mocap_warnings)
+  PRIVATE mocap_warnings LibXml2::LibXml2)
