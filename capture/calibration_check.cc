@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "capture/camera_rig.h"
 #include "core/error.h"
 
 namespace mocap {
@@ -81,24 +82,27 @@ std::vector<ImageSizeMismatch> CheckImageSizes(
     mismatch.actual = actual->second;
     if (mismatch.calibrated == mismatch.actual) continue;
 
-    // Within one macroblock in both directions: the encoder cut or padded the right / bottom.
+    // A small difference in each direction, or one scale for both: the image resampled.
     const int width_difference = std::abs(mismatch.actual.width_px - mismatch.calibrated.width_px);
     const int height_difference =
         std::abs(mismatch.actual.height_px - mismatch.calibrated.height_px);
     const std::string sizes = camera.name + ": calibrated " + SizeText(mismatch.calibrated) +
                               ", video " + SizeText(mismatch.actual) + ": ";
-    if (mismatch.actual.width_px > 0 && mismatch.actual.height_px > 0 &&
-        width_difference < options.max_alignment_px &&
-        height_difference < options.max_alignment_px) {
-      mismatch.decision = ImageSizeDecision::kCroppedOrPadded;
-      mismatch.explanation =
-          sizes + "taken as the calibrated image cut or padded at the right/bottom by the "
-                  "encoder (less than a 16 px macroblock); intrinsics kept, size set to the video's";
+    const bool positive = mismatch.actual.width_px > 0 && mismatch.actual.height_px > 0;
+    const double x_scale = static_cast<double>(mismatch.actual.width_px) / mismatch.calibrated.width_px;
+    const double y_scale = static_cast<double>(mismatch.actual.height_px) / mismatch.calibrated.height_px;
+    const bool small = width_difference < options.max_alignment_px && height_difference < options.max_alignment_px;
+    const bool uniform = std::abs(x_scale / y_scale - 1) <= options.max_aspect_change;
+    if (positive && (small || uniform)) {
+      mismatch.decision = ImageSizeDecision::kResampled;
+      mismatch.explanation = sizes + "taken as the calibrated image resampled to the video's size (x " +
+                             std::to_string(x_scale) + ", y " + std::to_string(y_scale) +
+                             "); focal lengths and principal point scaled with it";
     } else {
       mismatch.decision = ImageSizeDecision::kUnresolved;
       mismatch.explanation =
-          sizes + "unresolved (not an encoder alignment: scaled, rotated or another camera?); "
-                  "camera left unchanged";
+          sizes + "unresolved (neither a small resampling nor a uniform scale: rotated, or another "
+                  "camera?); camera left unchanged";
     }
     mismatches.push_back(mismatch);
   }
@@ -109,16 +113,13 @@ Calibration ApplyImageSizeDecisions(const Calibration& calibration,
                                     const std::vector<ImageSizeMismatch>& mismatches) {
   Calibration adjusted = calibration;
   for (const ImageSizeMismatch& mismatch : mismatches) {
-    if (mismatch.decision != ImageSizeDecision::kCroppedOrPadded) continue;
+    if (mismatch.decision != ImageSizeDecision::kResampled) continue;
     Camera* camera = adjusted.Find(mismatch.camera);
     if (camera == nullptr) {
       throw std::invalid_argument("ApplyImageSizeDecisions: no camera named '" +
                                   mismatch.camera + "'");
     }
-    camera->intrinsics.width_px = mismatch.actual.width_px;
-    camera->intrinsics.height_px = mismatch.actual.height_px;
-    camera->intrinsics.cx -= mismatch.crop_left_px;
-    camera->intrinsics.cy -= mismatch.crop_top_px;
+    *camera = ResizeCameraImage(*camera, mismatch.actual.width_px, mismatch.actual.height_px);
   }
   return adjusted;
 }
@@ -216,6 +217,43 @@ ImageSize SourceImageSize(const fs::path& video_or_image_folder) {
     throw InputError(video_or_image_folder.string() + ": the video reports no frame size");
   }
   return size;
+}
+
+SequenceCameras OpenSequenceCameras(const fs::path& sequence) {
+  const fs::path calibration_path = sequence / "calibration.toml";
+  if (!fs::exists(calibration_path)) throw InputError(calibration_path.string() + ": no calibration in the sequence");
+  const Calibration calibration = ReadCalibrationToml(calibration_path);
+  const CameraSourceMatch match = MatchCamerasToVideos(calibration, sequence);
+  SequenceCameras cameras;
+  cameras.warnings = match.warnings;
+  for (const std::string& camera : match.cameras_without_source) {
+    cameras.warnings.push_back(camera + ": in " + calibration_path.string() + " but has no video or image folder; left out");
+  }
+  for (const std::string& source : match.sources_without_camera) {
+    cameras.warnings.push_back(source + ": frames without a camera in " + calibration_path.string() + "; left out");
+  }
+  std::map<std::string, ImageSize> sizes;
+  for (const CameraSource& source : match.matched) sizes[source.camera] = SourceImageSize(source.path);
+  const std::vector<ImageSizeMismatch> mismatches = CheckImageSizes(calibration, sizes);
+  const Calibration resolved = ApplyImageSizeDecisions(calibration, mismatches);
+  cameras.calibration = resolved;
+  cameras.calibration.cameras.clear();
+  for (const CameraSource& source : match.matched) {
+    const auto mismatch = std::find_if(mismatches.begin(), mismatches.end(),
+                                       [&](const ImageSizeMismatch& m) { return m.camera == source.camera; });
+    if (mismatch != mismatches.end()) {
+      cameras.warnings.push_back(mismatch->explanation);
+      if (mismatch->decision == ImageSizeDecision::kUnresolved) continue;
+    }
+    cameras.calibration.cameras.push_back(*resolved.Find(source.camera));
+    cameras.sources.push_back(source);
+  }
+  for (const std::string& warning : cameras.warnings) spdlog::warn("{}", warning);
+  if (cameras.sources.empty()) {
+    throw InputError(sequence.string() + ": no camera of " + calibration_path.string() +
+                     " has usable frames (videos/<camera>.mp4|avi|mkv|mov or images/<camera>/)");
+  }
+  return cameras;
 }
 
 }  // namespace mocap

@@ -9,19 +9,20 @@
 // sources without a camera are reported by name.
 //
 // Image sizes, the decision (checked on the Pose2Sim recording, whose calibration says 1088x1920
-// for all cameras while cam01/cam02 decode as 1080x1920):
-//   H.264 codes whole 16x16 macroblocks, so a 1080-wide picture is coded 1088 wide and the SPS
-//   carries a cropping window. cam01.mp4's SPS says coded 1088x1920, crop_left 0, crop_right 8
-//   (read with libavcodec, apply_cropping = 0): the decoded 1080 columns are columns 0..1079 of
-//   the 1088-wide image the camera was calibrated in. cam02 is VP9 at 1080 (re-encoded, no crop
-//   record); its calibration says the same 1088 sensor image, and the same right-side cut is
-//   assumed. Projecting the world floor grid with the calibration onto the first frames lands
-//   it on the treadmill platform in all four views (no visible shift).
-//   Hence: a video that is smaller or larger than the calibration by less than one macroblock
-//   (16 px) in each direction is the calibrated image cut (or padded) at the right and bottom:
-//   pixel (u, v) of the video is pixel (u, v) of the calibrated image, the intrinsics stay as
-//   they are (crop offset 0), and only the size becomes the video's. Any other disagreement
-//   (a scaled or rotated video, a different camera) is left unresolved: reported, not changed.
+// for all cameras while cam01/cam02 of the balancing trial decode as 1080x1920):
+//   The 1080-wide videos are the calibrated 1088-wide image resampled horizontally, not cut.
+//   Evidence: the calibration session's own 1088-wide stills (background/ plates) against the
+//   median frame of cam01/cam02: the normalised correlation of horizontal image gradients is
+//   0.553 / 0.701 for the still scaled by 1080/1088, against 0.466 / 0.455 for the best 1080-wide
+//   window cut from it (3 / 2 px from the left) and 0.237 / 0.314 for the right side cut (window
+//   at 0); tests/capture/calibration_check_test.cc checks it on the shipped data. (cam01's H.264
+//   SPS codes 1088 columns and crops 8 at the right, as any 1080-wide H.264 stream does: it says
+//   how the encoder padded the 1080-wide picture, not how that picture came from the camera's.)
+//   Hence: a video whose size differs from the calibration's by less than `max_alignment_px` in
+//   each direction, or by one common scale factor, is the calibrated image resampled: each axis's
+//   focal length and principal point scale with it (pixel centres at integers), so a world point
+//   lands on the resampled pixel. Any other disagreement (a rotated video, another camera) is left
+//   unresolved: reported, not changed.
 #pragma once
 
 #include <filesystem>
@@ -44,8 +45,8 @@ struct ImageSize {
 
 // What a disagreement between calibrated and actual image size was taken to be.
 enum class ImageSizeDecision {
-  // Cut or padded at the right and bottom (less than a macroblock): same pixels, new size.
-  kCroppedOrPadded,
+  // The calibrated image resampled to the video's size, each axis by its own factor.
+  kResampled,
   // Anything else: the camera is left as it is and must be looked at.
   kUnresolved,
 };
@@ -56,18 +57,16 @@ struct ImageSizeMismatch {
   ImageSize calibrated;
   ImageSize actual;
   ImageSizeDecision decision = ImageSizeDecision::kUnresolved;
-  // Position of the video's pixel (0, 0) in the calibrated image (pixels); always (0, 0) for
-  // kCroppedOrPadded (cut at the right / bottom).
-  int crop_left_px = 0;
-  int crop_top_px = 0;
   // One line for the log: the sizes and what was decided, and why.
   std::string explanation;
 };
 
 // Options of CheckImageSizes.
 struct ImageSizeCheckOptions {
-  // Largest difference per direction taken as an encoder's alignment (H.264 macroblock: 16).
+  // Largest difference per direction taken as a resampling to an encoder-friendly size.
   int max_alignment_px = 16;
+  // Largest relative difference of the two axes' scale factors for a uniform resampling.
+  double max_aspect_change = 0.005;
 };
 
 // The cameras (keys: camera names) whose calibrated size differs from the actual size, in
@@ -76,8 +75,8 @@ std::vector<ImageSizeMismatch> CheckImageSizes(
     const Calibration& calibration, const std::map<std::string, ImageSize>& actual_by_camera,
     const ImageSizeCheckOptions& options = {});
 
-// The calibration with every kCroppedOrPadded mismatch applied (size := actual, principal point
-// moved by the crop offset); unresolved cameras are left unchanged.
+// The calibration with every kResampled mismatch applied (ResizeCameraImage to the actual size);
+// unresolved cameras are left unchanged.
 Calibration ApplyImageSizeDecisions(const Calibration& calibration,
                                     const std::vector<ImageSizeMismatch>& mismatches);
 
@@ -108,6 +107,21 @@ struct CameraSourceMatch {
 // comment for the rules. A sequence without either folder gives no sources.
 CameraSourceMatch MatchCamerasToVideos(const Calibration& calibration,
                                        const std::filesystem::path& sequence);
+
+// A sequence folder's cameras, ready to read: its calibration.toml restricted to the cameras
+// that have a video or image folder, with image sizes made to agree with the frames.
+struct SequenceCameras {
+  Calibration calibration;             // matched cameras, in calibration order, sizes resolved
+  std::vector<CameraSource> sources;   // one per camera of `calibration`, same order
+  std::vector<std::string> warnings;   // every camera or source left out, every size adjusted
+};
+
+// Reads <sequence>/calibration.toml, matches its cameras to the sequence's videos / image
+// folders (MatchCamerasToVideos) and resolves image sizes (CheckImageSizes,
+// ApplyImageSizeDecisions). Cameras without frames and frames without a camera are left out
+// with a warning, as is a camera whose size disagreement is unresolved. Throws InputError naming
+// the file when the calibration is missing or malformed, or no camera is left.
+SequenceCameras OpenSequenceCameras(const std::filesystem::path& sequence);
 
 // The frame size of a video (from its header) or of the first image of an image folder.
 // Throws InputError naming the path when it cannot be read.

@@ -282,6 +282,10 @@ std::unique_ptr<FrameSource> OpenV4L2Device(const std::string& device, const V4L
   return std::make_unique<V4L2Source>(device, options, std::move(clock));
 }
 
+std::unique_ptr<FrameSource> OpenFrameSource(const fs::path& path, double fps) {
+  return fs::is_directory(path) ? OpenImageFolder(path, fps) : OpenVideoFile(path, fps);
+}
+
 std::vector<std::unique_ptr<FrameSource>> OpenSequenceSources(const fs::path& sequence,
                                                               const std::vector<std::string>& cameras, double fps) {
   std::vector<std::unique_ptr<FrameSource>> sources;

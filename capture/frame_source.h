@@ -80,6 +80,9 @@ struct V4L2Options {
 std::unique_ptr<FrameSource> OpenV4L2Device(const std::string& device, const V4L2Options& options,
                                             Clock clock = SteadyClock());
 
+// A video file, or a folder of frame images when `path` is a folder.
+std::unique_ptr<FrameSource> OpenFrameSource(const std::filesystem::path& path, double fps);
+
 // The sources of a sequence folder's cameras: videos/<camera>.* when present, else
 // images/<camera>/. Throws InputError naming the camera and the folder when neither exists.
 std::vector<std::unique_ptr<FrameSource>> OpenSequenceSources(const std::filesystem::path& sequence,

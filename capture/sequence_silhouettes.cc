@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
+#include "capture/calibration_check.h"
 #include "capture/camera_rig.h"
 #include "capture/frame_source.h"
 #include "capture/image_util.h"
@@ -163,10 +164,10 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
                                                    const fs::path& out, const fs::path& reference_masks) {
   if (!options.Check()) throw InputError("silhouette options: see the messages above");
   const SteadyTime run_start = std::chrono::steady_clock::now();
-  const fs::path calibration_path = sequence / "calibration.toml";
-  if (!fs::exists(calibration_path)) throw InputError(calibration_path.string() + ": no calibration in the sequence");
-  const Calibration calibration = ReadCalibrationToml(calibration_path);
   const SequenceInfo info = ReadSequenceInfo(sequence);
+  const SequenceCameras sequence_cameras = OpenSequenceCameras(sequence);
+  const Calibration& calibration = sequence_cameras.calibration;
+  const auto open_source = [&](int c) { return OpenFrameSource(sequence_cameras.sources[c].path, info.fps); };
   std::vector<std::string> names;
   for (const Camera& camera : calibration.cameras) names.push_back(camera.name);
   const int num_cameras = static_cast<int>(names.size());
@@ -184,7 +185,7 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
     CameraWork& camera = work[c];
     camera.name = names[c];
     camera.stats.name = names[c];
-    std::unique_ptr<FrameSource> source = std::move(OpenSequenceSources(sequence, {names[c]}, info.fps).front());
+    std::unique_ptr<FrameSource> source = open_source(c);
     camera.frame_size = source->FrameSize();
     const auto scaled = [&](double scale) {
       return cv::Size(std::max(1, static_cast<int>(std::lround(camera.frame_size.width * scale))),
@@ -192,14 +193,7 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
     };
     camera.working_size = scaled(silhouette.working_scale);
     camera.distance_size = scaled(options.distance_scale);
-    Camera calibrated = calibration.cameras[c];
-    if (calibrated.intrinsics.width_px != camera.frame_size.width ||
-        calibrated.intrinsics.height_px != camera.frame_size.height) {
-      spdlog::warn("{}: calibrated for {}x{} images, the frames are {}x{}; the calibration is scaled to the frames",
-                   names[c], calibrated.intrinsics.width_px, calibrated.intrinsics.height_px, camera.frame_size.width,
-                   camera.frame_size.height);
-      calibrated = ResizeCameraImage(calibrated, camera.frame_size.width, camera.frame_size.height);
-    }
+    const Camera& calibrated = calibration.cameras[c];
     camera.working_camera = ResizeCameraImage(calibrated, camera.working_size.width, camera.working_size.height);
     if (silhouette.region_radius_m > 0) {
       camera.person_region = PersonRegion(calibrated, focus_in_world, info.world_up, silhouette.region_radius_m,
@@ -235,7 +229,8 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
       }
     }
 
-    const std::optional<fs::path> plate_path = FindBackground(sequence, names[c]);
+    std::optional<fs::path> plate_path = FindBackground(sequence, names[c]);
+    if (!plate_path) plate_path = FindBackground(sequence, sequence_cameras.sources[c].source);
     if (options.use_plates && plate_path) {
       const cv::Mat image = cv::imread(plate_path->string(), cv::IMREAD_COLOR);
       if (image.empty()) throw InputError(plate_path->string() + ": unreadable background plate");
@@ -290,7 +285,8 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
   const double background_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - background_start).count();
 
   // Pass 2: every frame of all cameras, cameras in parallel.
-  std::vector<std::unique_ptr<FrameSource>> sources = OpenSequenceSources(sequence, names, info.fps);
+  std::vector<std::unique_ptr<FrameSource>> sources;
+  for (int c = 0; c < num_cameras; ++c) sources.push_back(open_source(c));
   MultiCameraReader reader(std::move(sources), MultiCameraReaderOptions{});
   SequenceSilhouetteStats stats;
   std::vector<double> silhouette_ms;
