@@ -1,6 +1,9 @@
 # mocap_capture: frame sources, synchronisation, calibration import, silhouettes, the software
 # rasteriser that draws meshes into images, and synthetic sequences rendered with it.
 add_library(mocap_capture
+  board_detection.cc
+  bundle_adjustment.cc
+  calibrate.cc
   camera_rig.cc
   contact_sheet.cc
   image_util.cc
@@ -11,5 +14,5 @@ add_library(mocap_capture
   sequence_render.cc
 )
 target_link_libraries(mocap_capture
-  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
+  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d
   PRIVATE mocap_warnings)
