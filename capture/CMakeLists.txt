@@ -12,6 +12,7 @@ add_library(mocap_capture
   mesh_render.cc
   sequence.cc
   sequence_render.cc
+  world_frame.cc
 )
 target_link_libraries(mocap_capture
   PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d

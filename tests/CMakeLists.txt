@@ -36,6 +36,7 @@ mocap_add_test(model learning_test LIBS mocap_model)
 
 mocap_add_test(capture sequence_render_test LIBS mocap_capture opencv_videoio)
 mocap_add_test(capture calibrate_test LIBS mocap_capture)
+mocap_add_test(capture bundle_adjustment_test LIBS mocap_capture)
 
 mocap_add_test(tracking evaluation_test LIBS mocap_tracking)
 mocap_add_test(tracking tracker_test LIBS mocap_tracking)
