@@ -1,5 +1,6 @@
 # The single `mocap` binary: parsing, validation and wiring of the libraries.
 add_executable(mocap
+  calibrate_commands.cc
   commands.cc
   corpus_commands.cc
   learn_commands.cc

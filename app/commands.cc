@@ -1,6 +1,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "app/calibrate_commands.h"
 #include "app/command.h"
 #include "app/corpus_commands.h"
 #include "app/learn_commands.h"
@@ -32,6 +33,8 @@ const std::vector<Command>& Commands() {
       {"retarget", "Retarget a BVH clip onto a MakeHuman subject, one frame JSON per frame",
        DefineRetarget},
       {"render", "Render a synthetic multi-view sequence with ground truth", DefineRender},
+      {"calibrate", "Calibrate cameras from board images: intrinsics, extrinsics, world frame, checks",
+       DefineCalibrate},
       {"track", "Track a sequence: pose from multi-view silhouettes", DefineTrack},
       {"eval", "Score a track against a sequence's ground truth", DefineEval},
   };

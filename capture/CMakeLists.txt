@@ -9,6 +9,7 @@ add_library(mocap_capture
   image_util.cc
   mask_noise.cc
   plot.cc
+  rig_calibration.cc
   mesh_render.cc
   sequence.cc
   sequence_render.cc

@@ -180,6 +180,7 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, const CameraBoardVi
                                      const IntrinsicsOptions& options) {
   if (!options.Check() || !board.Check()) throw std::invalid_argument("CalibrateIntrinsics: invalid options");
   IntrinsicsResult result;
+  result.camera = views.camera;
   result.missed_frames = views.MissedFrames();
   if (views.NumDetected() < options.min_views) {
     throw InputError("camera " + views.camera + ": the board was found in " + std::to_string(views.NumDetected()) +

@@ -60,6 +60,8 @@ struct IntrinsicsOptions {
 
 // An intrinsic calibration and how well it fits.
 struct IntrinsicsResult {
+  // The camera's name (CameraBoardViews::camera).
+  std::string camera;
   CameraIntrinsics intrinsics;
   // RMS reprojection error over all corners of the used views, pixels.
   double rms_px = 0.0;
