@@ -2,6 +2,7 @@
 # rasteriser that draws meshes into images, and synthetic sequences rendered with it.
 add_library(mocap_capture
   board_detection.cc
+  board_render.cc
   bundle_adjustment.cc
   calibrate.cc
   camera_rig.cc

@@ -42,6 +42,6 @@ mocap_add_test(tracking evaluation_test LIBS mocap_tracking)
 mocap_add_test(tracking tracker_test LIBS mocap_tracking)
 
 mocap_add_test(e2e configs_test LIBS mocap_tracking)
-mocap_add_test(e2e cli_test LIBS mocap_model)
+mocap_add_test(e2e cli_test LIBS mocap_capture)
 target_compile_definitions(e2e_cli_test PRIVATE MOCAP_BINARY="$<TARGET_FILE:mocap>")
 add_dependencies(e2e_cli_test mocap)

@@ -1,5 +1,6 @@
 // End-to-end runs of the `mocap` binary as a user would run it.
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -10,6 +11,11 @@
 #include <nlohmann/json.hpp>
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "capture/board_render.h"
+#include "capture/camera_rig.h"
+#include "core/calibration.h"
 #include "core/file_util.h"
 #include "model/mesh_io.h"
 
@@ -47,7 +53,7 @@ TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   EXPECT_EQ(help.exit_code, 0);
   for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh", "makehuman-pack",
                               "makehuman-subject", "synth-scans", "scan-sheet", "retarget", "learn", "fit-scan",
-                              "render", "track", "eval"}) {
+                              "render", "calibrate", "track", "eval"}) {
     EXPECT_THAT(help.output, HasSubstr(command));
     const RunResult command_help = RunMocap(std::string(command) + " --help");
     EXPECT_EQ(command_help.exit_code, 0) << command;
@@ -210,6 +216,108 @@ TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
 
   EXPECT_EQ(RunMocap("no-such-command").exit_code, 2);
   EXPECT_EQ(RunMocap("synth-model --out " + (dir / "m.mbm").string() + " --rings 3").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace mocap
+
+namespace mocap {
+namespace {
+
+// A 3 m ring of four cameras and rendered board views: frame 0 the board on the floor (corner 0
+// at the world origin, printed face up), then boards held in the middle facing each pair of
+// neighbouring cameras. Writes <dir>/truth.toml and <dir>/views/<camera>/frame_NN.png.
+Calibration WriteBoardViews(const fs::path& dir) {
+  RingRigOptions ring;
+  ring.num_cameras = 4;
+  ring.radius_m = 1.5;
+  ring.camera_height_m = 2.2;
+  ring.target_height_m = 0.6;
+  ring.width_px = 640;
+  ring.height_px = 480;
+  ring.horizontal_fov_deg = 62;
+  const Calibration rig = RingRig(ring);
+  WriteCalibrationToml(rig, dir / "truth.toml");
+  const BoardSpec board;  // 4 x 7 inner corners, 60 mm
+  std::vector<RigidTransformd> world_from_board = {
+      RigidTransformd(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())), Eigen::Vector3d::Zero())};
+  const Eigen::Vector3d board_middle(0.18, 0.09, 0.0);
+  for (int pair = 0; pair < 4; ++pair) {
+    for (const double tilt : {pair % 2 == 0 ? -0.3 : 0.25}) {
+      const Eigen::Vector3d centre_0 = CameraCenterInWorld(rig.cameras[pair]);
+      const Eigen::Vector3d centre_1 = CameraCenterInWorld(rig.cameras[(pair + 1) % 4]);
+      const Eigen::Vector3d middle(0.1 * tilt, -0.1 * tilt, 1.0 + 0.3 * tilt);
+      // The printed face looks at the point between the two cameras; board z points away.
+      const Eigen::Vector3d z_axis = (middle - 0.5 * (centre_0 + centre_1)).normalized();
+      const Eigen::Vector3d x_axis =
+          (Eigen::AngleAxisd(tilt, z_axis) * Eigen::Vector3d::UnitZ().cross(z_axis)).normalized();
+      Eigen::Matrix3d rotation;
+      rotation.col(0) = x_axis;
+      rotation.col(1) = z_axis.cross(x_axis);
+      rotation.col(2) = z_axis;
+      world_from_board.push_back(RigidTransformd::FromMatrix(rotation, middle - rotation * board_middle));
+    }
+  }
+  for (const Camera& camera : rig.cameras) {
+    fs::create_directories(dir / "views" / camera.name);
+    for (size_t f = 0; f < world_from_board.size(); ++f) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "frame_%02zu.png", f);
+      cv::imwrite((dir / "views" / camera.name / name).string(),
+                  RenderBoardView(camera.intrinsics, board, camera.cam_from_world * world_from_board[f]));
+    }
+  }
+  return rig;
+}
+
+TEST(CliTest, CalibrateRecoversARenderedRigAndRefusesABadOne) {
+  const fs::path dir = TestDir("calibrate_" + std::to_string(::getpid()));
+  const Calibration truth = WriteBoardViews(dir);
+  const std::string common = "calibrate --initial " + (dir / "truth.toml").string() + " --extrinsics " +
+                             (dir / "views").string() + " --floor-frame frame_00.png";
+
+  // The rig comes back in the floor board's world.
+  const RunResult good = RunMocap(common + " --out " + (dir / "rig.toml").string());
+  ASSERT_EQ(good.exit_code, 0) << good.output;
+  const Calibration solved = ReadCalibrationToml(dir / "rig.toml");
+  ASSERT_EQ(solved.cameras.size(), 4u);
+  double worst_deg = 0.0, worst_mm = 0.0;
+  for (const Camera& camera : truth.cameras) {
+    const Camera* found = solved.Find(camera.name);
+    ASSERT_NE(found, nullptr) << camera.name;
+    worst_deg = std::max(worst_deg, AngleBetween(found->cam_from_world.rotation, camera.cam_from_world.rotation) * 180 / M_PI);
+    worst_mm = std::max(worst_mm, 1000 * (CameraCenterInWorld(*found) - CameraCenterInWorld(camera)).norm());
+  }
+  std::printf("rendered rig through mocap calibrate: worst rotation error %.4f deg, position %.2f mm\n", worst_deg,
+              worst_mm);
+  // Rendered and detected corners at 640 x 480 with one held board per camera pair (the library
+  // test, tests/capture/bundle_adjustment_test.cc, holds the 0.1 deg / 5 mm at 0.3 px);
+  // measured 0.12 deg / 5.2 mm at 800 x 600 with two boards per pair.
+  EXPECT_LT(worst_deg, 0.3);
+  EXPECT_LT(worst_mm, 12.0);
+  const nlohmann::json report = nlohmann::json::parse(ReadFileToString(dir / "rig.toml.report.json"));
+  EXPECT_TRUE(report["checks"]["passed"].get<bool>());
+  EXPECT_EQ(report["world"]["world_up"], nlohmann::json::array({0, 0, 1}));
+  EXPECT_TRUE(fs::exists(dir / "rig.toml.report.png"));
+
+  // A camera that never sees the board: named, and no calibration written unless forced.
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir / "views" / "cam_03")) {
+    cv::imwrite(entry.path().string(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(110)));
+  }
+  const RunResult blind = RunMocap(common + " --out " + (dir / "blind.toml").string());
+  EXPECT_EQ(blind.exit_code, 1) << blind.output;
+  EXPECT_THAT(blind.output, HasSubstr("camera cam_03 sees the board in no frame together with a calibrated camera"));
+  EXPECT_FALSE(fs::exists(dir / "blind.toml"));
+  const RunResult forced = RunMocap(common + " --force --out " + (dir / "blind.toml").string());
+  EXPECT_EQ(forced.exit_code, 0) << forced.output;
+  EXPECT_THAT(ReadFileToString(dir / "blind.toml"), HasSubstr("forced = true"));
+  EXPECT_EQ(ReadCalibrationToml(dir / "blind.toml").cameras.size(), 3u);
+
+  // Mixed image sizes within a camera: the file is named, exit code 2.
+  cv::imwrite((dir / "views" / "cam_02" / "frame_02.png").string(), cv::Mat(300, 400, CV_8UC1, cv::Scalar(110)));
+  const RunResult mixed = RunMocap(common + " --out " + (dir / "mixed.toml").string());
+  EXPECT_EQ(mixed.exit_code, 2) << mixed.output;
+  EXPECT_THAT(mixed.output, HasSubstr("frame_02.png: image size 400x300 differs"));
 }
 
 }  // namespace
