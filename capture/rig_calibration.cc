@@ -429,8 +429,12 @@ cv::Mat DrawRigTopView(const RigCalibrationResult& result, int size_px) {
         label += text;
       }
     }
-    cv::putText(image, label, pixel(plane(centre)) + cv::Point(10, -10), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    // Labels right of the camera, or left of it near the right edge.
+    int baseline = 0;
+    const cv::Size text_size = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, &baseline);
+    cv::Point origin = pixel(plane(centre)) + cv::Point(10, -10);
+    if (origin.x + text_size.width > size_px - 5) origin.x = pixel(plane(centre)).x - 10 - text_size.width;
+    cv::putText(image, label, origin, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
   const std::string title = std::string(up_known ? "seen from above (world X right, Y up; 1 m grid)"
                                                  : "seen from above the reference camera (its X right, Z up; 1 m grid)") +
