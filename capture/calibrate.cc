@@ -223,6 +223,8 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, const CameraBoardVi
   intrinsics.p1 = coefficients[2];
   intrinsics.p2 = coefficients[3];
   intrinsics.k3 = distortion.total() > 4 ? coefficients[4] : 0.0;
+  std_intrinsics.convertTo(std_intrinsics, CV_64F);
+  for (int i = 0; i < 4 && i < static_cast<int>(std_intrinsics.total()); ++i) result.stddev_px[i] = std_intrinsics.at<double>(i);
   intrinsics.width_px = views.width_px;
   intrinsics.height_px = views.height_px;
   for (size_t v = 0; v < selected.size(); ++v) {

@@ -4,6 +4,7 @@
 // one view (solvePnP), the start of the extrinsic calibration (capture/bundle_adjustment.h).
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -65,6 +66,8 @@ struct IntrinsicsResult {
   CameraIntrinsics intrinsics;
   // RMS reprojection error over all corners of the used views, pixels.
   double rms_px = 0.0;
+  // Standard deviations (pixels) of fx, fy, cx, cy as OpenCV estimates them from the fit.
+  std::array<double, 4> stddev_px = {0.0, 0.0, 0.0, 0.0};
   // Names and RMS errors (pixels) of the views used.
   std::vector<std::string> used_frames;
   std::vector<double> used_frame_rms_px;

@@ -308,6 +308,7 @@ nlohmann::json RigCalibrationReportJson(const RigCalibrationOptions& options, co
     nlohmann::json entry = IntrinsicsJson(camera.intrinsics);
     entry["camera"] = camera.camera;
     entry["rms_px"] = camera.rms_px;
+    entry["stddev_fx_fy_cx_cy_px"] = camera.stddev_px;
     entry["coverage"] = camera.coverage;
     entry["used_frames"] = used;
     entry["missed_frames"] = camera.missed_frames;

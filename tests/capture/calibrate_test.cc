@@ -97,10 +97,11 @@ TEST(Intrinsics, AgreeWithTheLabCalibration) {
     const CameraIntrinsics& theirs = lab.cameras[c].intrinsics;
     std::printf(
         "%s: %zu views, coverage %.2f, RMS %.3f px | fx %.1f (lab %.1f, %+.2f %%) fy %.1f (lab %.1f, %+.2f %%) | "
-        "cx %.1f (lab %.1f) cy %.1f (lab %.1f) | k1 %.4f k2 %.4f p1 %.5f p2 %.5f (lab %.6f %.6f %.6f %.6f)\n",
+        "cx %.1f +- %.1f (lab %.1f) cy %.1f +- %.1f (lab %.1f) | k1 %.4f k2 %.4f p1 %.5f p2 %.5f (lab %.6f %.6f %.6f "
+        "%.6f)\n",
         camera.c_str(), result.used_frames.size(), result.coverage, result.rms_px, ours.fx, theirs.fx,
-        100 * (ours.fx / theirs.fx - 1), ours.fy, theirs.fy, 100 * (ours.fy / theirs.fy - 1), ours.cx, theirs.cx,
-        ours.cy, theirs.cy, ours.k1, ours.k2, ours.p1, ours.p2, theirs.k1, theirs.k2, theirs.p1, theirs.p2);
+        100 * (ours.fx / theirs.fx - 1), ours.fy, theirs.fy, 100 * (ours.fy / theirs.fy - 1), ours.cx, result.stddev_px[2],
+        theirs.cx, ours.cy, result.stddev_px[3], theirs.cy, ours.k1, ours.k2, ours.p1, ours.p2, theirs.k1, theirs.k2, theirs.p1, theirs.p2);
     EXPECT_LT(std::abs(ours.fx / theirs.fx - 1), 0.01) << camera;
     EXPECT_LT(std::abs(ours.fy / theirs.fy - 1), 0.01) << camera;
     // Measured 0.20 to 0.25 px; the margin allows other OpenCV builds.
@@ -108,7 +109,7 @@ TEST(Intrinsics, AgreeWithTheLabCalibration) {
     // What the differences mean for reprojection: where the two models put the same ray, over a
     // grid of the image (the lab's distortion is read from its TOML, see the note in the report).
     double sum_px = 0.0, max_px = 0.0;
-    double sum_distortion_px = 0.0;
+    double sum_distortion_px = 0.0, max_distortion_px = 0.0;
     int count = 0;
     for (double u = 0; u <= ours.width_px - 1; u += ours.width_px / 8.0) {
       for (double v = 0; v <= ours.height_px - 1; v += ours.height_px / 8.0) {
@@ -122,14 +123,16 @@ TEST(Intrinsics, AgreeWithTheLabCalibration) {
         lab_with_our_distortion.p2 = ours.p2;
         lab_with_our_distortion.k3 = ours.k3;
         const Eigen::Vector3d lab_ray = BackProjectRay(theirs, Eigen::Vector2d(u, v));
-        sum_distortion_px += (ProjectToImage(lab_with_our_distortion, lab_ray) - Eigen::Vector2d(u, v)).norm();
+        const double distortion_px = (ProjectToImage(lab_with_our_distortion, lab_ray) - Eigen::Vector2d(u, v)).norm();
+        sum_distortion_px += distortion_px;
+        max_distortion_px = std::max(max_distortion_px, distortion_px);
         sum_px += difference_px;
         max_px = std::max(max_px, difference_px);
         ++count;
       }
     }
-    std::printf("  %s: same ray, ours vs lab: mean %.1f px, max %.1f px; distortion alone: mean %.1f px\n",
-                camera.c_str(), sum_px / count, max_px, sum_distortion_px / count);
+    std::printf("  %s: same ray, ours vs lab: mean %.1f px, max %.1f px; distortion alone: mean %.1f px, max %.1f px\n",
+                camera.c_str(), sum_px / count, max_px, sum_distortion_px / count, max_distortion_px);
   }
 }
 
