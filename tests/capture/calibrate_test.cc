@@ -12,6 +12,10 @@
 #include <map>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <unistd.h>
+
+#include "capture/board_render.h"
 
 #include "core/calibration.h"
 #include "core/error.h"
@@ -134,6 +138,38 @@ TEST(Intrinsics, AgreeWithTheLabCalibration) {
     std::printf("  %s: same ray, ours vs lab: mean %.1f px, max %.1f px; distortion alone: mean %.1f px, max %.1f px\n",
                 camera.c_str(), sum_px / count, max_px, sum_distortion_px / count, max_distortion_px);
   }
+}
+
+TEST(BoardDetection, ReadsEveryNthFrameOfAVideoAndNamesTheMisses) {
+  // Six rendered frames, the board tilted differently in each and out of view in the fourth.
+  CameraIntrinsics intrinsics;
+  intrinsics.fx = intrinsics.fy = 600;
+  intrinsics.cx = 319.5;
+  intrinsics.cy = 239.5;
+  intrinsics.width_px = 640;
+  intrinsics.height_px = 480;
+  const fs::path video = fs::path(::testing::TempDir()) / ("board_" + std::to_string(::getpid()) + ".avi");
+  cv::VideoWriter writer(video.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10, cv::Size(640, 480), false);
+  ASSERT_TRUE(writer.isOpened());
+  std::vector<Eigen::Vector2d> first_corner_px;
+  for (int frame = 0; frame < 6; ++frame) {
+    const Eigen::Vector3d offset(frame == 3 ? 2.0 : -0.2 + 0.02 * frame, -0.1, 1.0);
+    const RigidTransformd cam_from_board(
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * frame - 0.25, Eigen::Vector3d(0.3, 1, 0.1).normalized())), offset);
+    first_corner_px.push_back(ProjectToImage(intrinsics, Eigen::Vector3d(cam_from_board * Eigen::Vector3d::Zero())));
+    writer.write(RenderBoardView(intrinsics, Pose2SimBoard(), cam_from_board));
+  }
+  writer.release();
+  FrameReadOptions options;
+  options.video_step = 3;
+  const CameraBoardViews views = DetectBoardInFrames(video, "video_cam", Pose2SimBoard(), options);
+  fs::remove(video);
+  ASSERT_EQ(views.frame_names.size(), 2u);  // frames 0 and 3
+  EXPECT_EQ(views.frame_names[1], "frame 000003");
+  ASSERT_TRUE(views.detections[0]);
+  EXPECT_FALSE(views.detections[1]);
+  // Corner 0 where it was drawn (MJPG compression and rendering blur: well under a pixel).
+  EXPECT_LT((views.detections[0]->corners_px[0] - first_corner_px[0]).norm(), 0.3);
 }
 
 TEST(Intrinsics, TooFewViewsIsAnInputErrorNamingTheCamera) {
