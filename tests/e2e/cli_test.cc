@@ -270,7 +270,7 @@ Calibration WriteBoardViews(const fs::path& dir) {
   return rig;
 }
 
-TEST(CliTest, CalibrateRecoversARenderedRigAndRefusesABadOne) {
+TEST(CliTest, CalibrateRecoversARenderedRigFromAFloorBoardOrSurveyedPoints) {
   const fs::path dir = TestDir("calibrate_" + std::to_string(::getpid()));
   const Calibration truth = WriteBoardViews(dir);
   const std::string common = "calibrate --initial " + (dir / "truth.toml").string() + " --extrinsics " +
@@ -299,6 +299,47 @@ TEST(CliTest, CalibrateRecoversARenderedRigAndRefusesABadOne) {
   EXPECT_TRUE(report["checks"]["passed"].get<bool>());
   EXPECT_EQ(report["world"]["world_up"], nlohmann::json::array({0, 0, 1}));
   EXPECT_TRUE(fs::exists(dir / "rig.toml.report.png"));
+
+  // The world from surveyed points instead (exact image positions), and a mirrored survey refused.
+  for (const double y_sign : {1.0, -1.0}) {
+    nlohmann::json points = nlohmann::json::array();
+    const std::vector<Eigen::Vector3d> surveyed = {{0.4, 0.4, 0}, {-0.4, 0.4, 0}, {-0.4, -0.4, 0}, {0.4, -0.4, 0}, {0, 0, 1.2}};
+    for (size_t i = 0; i < surveyed.size(); ++i) {
+      nlohmann::json image;
+      for (const Camera& camera : truth.cameras) {
+        const Eigen::Vector2d pixel = ProjectWorldPoint(camera, surveyed[i]);
+        image[camera.name] = {pixel.x(), pixel.y()};
+      }
+      points.push_back({{"name", "P" + std::to_string(i)},
+                        {"world", {surveyed[i].x(), y_sign * surveyed[i].y(), surveyed[i].z()}},
+                        {"image", image}});
+    }
+    WriteFileAtomically(dir / "points.json", nlohmann::json({{"units", "m"}, {"points", points}}).dump(1));
+    const fs::path out = dir / (y_sign > 0 ? "surveyed.toml" : "mirrored.toml");
+    const RunResult run = RunMocap("calibrate --initial " + (dir / "truth.toml").string() + " --extrinsics " +
+                                   (dir / "views").string() + " --world-points " + (dir / "points.json").string() +
+                                   " --out " + out.string());
+    if (y_sign > 0) {
+      ASSERT_EQ(run.exit_code, 0) << run.output;
+      const Calibration surveyed_rig = ReadCalibrationToml(out);
+      for (const Camera& camera : truth.cameras) {
+        EXPECT_LT((CameraCenterInWorld(*surveyed_rig.Find(camera.name)) - CameraCenterInWorld(camera)).norm(), 0.012)
+            << camera.name;
+      }
+    } else {
+      EXPECT_EQ(run.exit_code, 1) << run.output;
+      EXPECT_THAT(run.output, HasSubstr("mirror image of the reconstruction"));
+      EXPECT_FALSE(fs::exists(out));
+    }
+  }
+
+}
+
+TEST(CliTest, CalibrateRefusesACameraWithoutTheBoardAndMixedImageSizes) {
+  const fs::path dir = TestDir("calibrate_bad_" + std::to_string(::getpid()));
+  WriteBoardViews(dir);
+  const std::string common = "calibrate --initial " + (dir / "truth.toml").string() + " --extrinsics " +
+                             (dir / "views").string() + " --floor-frame frame_00.png";
 
   // A camera that never sees the board: named, and no calibration written unless forced.
   for (const fs::directory_entry& entry : fs::directory_iterator(dir / "views" / "cam_03")) {
