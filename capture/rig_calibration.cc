@@ -362,6 +362,19 @@ nlohmann::json RigCalibrationReportJson(const RigCalibrationOptions& options, co
 
 cv::Mat DrawRigTopView(const RigCalibrationResult& result, int size_px) {
   cv::Mat image(size_px, size_px, CV_8UC3, cv::Scalar(255, 255, 255));
+  if (!result.adjusted) {
+    // Intrinsics only: no rig to draw; list the per-camera errors.
+    cv::putText(image, "intrinsics only (no --extrinsics): no rig to draw", cv::Point(10, 25), cv::FONT_HERSHEY_SIMPLEX,
+                0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    for (size_t c = 0; c < result.intrinsics.size(); ++c) {
+      char text[160];
+      std::snprintf(text, sizeof(text), "%s: RMS %.3f px from %zu views", result.intrinsics[c].camera.c_str(),
+                    result.intrinsics[c].rms_px, result.intrinsics[c].used_frames.size());
+      cv::putText(image, text, cv::Point(10, 60 + 25 * static_cast<int>(c)), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    }
+    return image;
+  }
   // Plane coordinates: world X, Y with a known up; else the reference camera's X and Z (a level
   // camera's view from above).
   const bool up_known = result.world_up.has_value();
