@@ -136,7 +136,14 @@ RigCalibrationResult CalibrateRig(const RigCalibrationOptions& options) {
     return result;
   }
 
-  // 2. Extrinsic views: every camera needs intrinsics, one image size and the same frames.
+  // 2. Extrinsic views: every camera needs intrinsics, one image size and the same frames, and
+  // the board must number its corners the same way in every view.
+  if (!options.board.IsOriented()) {
+    throw InputError("board " + options.board.ToString() +
+                     ": a checkerboard with both square counts odd or both even looks the same after a half turn, "
+                     "so cameras can disagree on its corner numbering; the extrinsics need an odd x even board "
+                     "(e.g. 4x7 inner corners)");
+  }
   const std::vector<CameraInput> inputs = ListCameraInputs(options.extrinsics_dir, "extrinsics");
   if (inputs.size() < 2) {
     throw InputError(options.extrinsics_dir.string() + ": " + std::to_string(inputs.size()) +
