@@ -305,6 +305,16 @@ nlohmann::json RigCalibrationReportJson(const RigCalibrationOptions& options, co
   report["thresholds"] = {{"max_intrinsics_rms_px", options.max_intrinsics_rms_px},
                           {"max_camera_rms_px", options.checks.max_camera_rms_px},
                           {"max_frame_rms_px", options.checks.max_frame_rms_px}};
+  // The rest of the effective configuration, so that a result can be reproduced.
+  report["options"] = {{"video_step", options.read.video_step},
+                       {"search_size_px", options.detection.search_size_px},
+                       {"refine_half_window_px", options.detection.refine_half_window_px},
+                       {"max_views", options.intrinsics.max_views},
+                       {"min_views", options.intrinsics.min_views},
+                       {"estimate_k3", options.intrinsics.estimate_k3},
+                       {"reference_camera", options.extrinsics.reference_camera},
+                       {"loss_scale_px", options.extrinsics.loss_scale_px},
+                       {"max_iterations", options.extrinsics.max_iterations}};
   nlohmann::json intrinsics = nlohmann::json::array();
   for (size_t c = 0; c < result.intrinsics.size(); ++c) {
     const IntrinsicsResult& camera = result.intrinsics[c];
