@@ -174,9 +174,11 @@ Calibration RigCalibration(const RigBoardObservations& observations, const RigSo
   return calibration;
 }
 
-TEST(Extrinsics, RecoversASyntheticRigAtThreeTenthsOfAPixelNoise) {
+class ExtrinsicsRecovery : public ::testing::TestWithParam<unsigned> {};
+
+TEST_P(ExtrinsicsRecovery, RecoversASyntheticRigAtThreeTenthsOfAPixelNoise) {
   const BoardSpec board;  // 4 x 7, 60 mm
-  const SyntheticRig rig = MakeSyntheticRig(board, 0.3, 7);
+  const SyntheticRig rig = MakeSyntheticRig(board, 0.3, GetParam());
   const RigBoardObservations& observations = rig.observations;
   for (size_t c = 0; c < rig.cameras.size(); ++c) {
     ASSERT_TRUE(observations.detections[c][rig.floor_frame]) << "the floor board must be seen by " << rig.cameras[c].name;
@@ -210,14 +212,17 @@ TEST(Extrinsics, RecoversASyntheticRigAtThreeTenthsOfAPixelNoise) {
     // The RMS error of a correct fit is the noise (0.3 px per coordinate, 0.42 px per corner).
     EXPECT_NEAR(adjusted.camera_rms_px[c], 0.3 * std::sqrt(2.0), 0.06);
   }
-  std::printf("worst: rotation %.4f deg, position %.2f mm (initial rotation %.3f deg)\n", worst_rotation_deg,
-              worst_position_mm, worst_initial_deg);
+  std::printf("seed %u worst: rotation %.4f deg, position %.2f mm (initial rotation %.3f deg)\n", GetParam(),
+              worst_rotation_deg, worst_position_mm, worst_initial_deg);
   EXPECT_LT(worst_rotation_deg, 0.1);
   EXPECT_LT(worst_position_mm, 5.0);
 
   const RigCheckResult checks = CheckRig(calibration, board, observations, adjusted, true, std::nullopt);
   EXPECT_TRUE(checks.Passed()) << (checks.problems.empty() ? "" : checks.problems.front());
 }
+
+// Three noise draws and board walks: the bounds hold for each, not for one lucky seed.
+INSTANTIATE_TEST_SUITE_P(Seeds, ExtrinsicsRecovery, ::testing::Values(7u, 8u, 9u));
 
 // Surveyed points (the rig's floor corners and a pole), seen by every camera without noise.
 std::vector<WorldPoint> SurveyedPoints(const std::vector<Camera>& cameras, const Eigen::Matrix3d& survey_from_world) {
