@@ -30,7 +30,8 @@ CommandRunner DefineCalibrate(CLI::App* command) {
   command->add_option("--extrinsics", options->extrinsics,
                       "Folder with synchronised views per camera (image folders or videos) of the board");
   command->add_option("--board", options->board,
-                      "checkerboard:<rows>x<columns>:<square_m> (inner corners) or a board JSON file")
+                      "checkerboard:<rows>x<columns>:<square_m> (inner corners), "
+                      "charuco:<rows>x<columns>:<square_m>:<marker_m>[:<dictionary>] (squares) or a board JSON file")
       ->capture_default_str();
   command->add_option("--floor-frame", calibration.floor_frame,
                       "Extrinsic frame (name as reported, or index) where the board lies on the floor: the world, Z up");
@@ -60,7 +61,7 @@ CommandRunner DefineCalibrate(CLI::App* command) {
                       "Index (in name order) of the camera held fixed in the bundle adjustment")
       ->capture_default_str();
   command->footer(
-      "Calibrates cameras from images or videos of a checkerboard: intrinsics per camera (OpenCV model,\n"
+      "Calibrates cameras from images or videos of a checkerboard or ChArUco board: intrinsics per camera (OpenCV model,\n"
       "RMS error), extrinsics by bundle adjustment of all cameras and board poses, a world frame from a\n"
       "board on the floor or surveyed points (Z up), and checks (cameras above the floor, no mirrored\n"
       "solution, every camera overlapping another, error thresholds). A calibration failing the checks\n"

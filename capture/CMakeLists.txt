@@ -17,5 +17,5 @@ add_library(mocap_capture
   world_frame.cc
 )
 target_link_libraries(mocap_capture
-  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d
+  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d opencv_aruco
   PRIVATE mocap_warnings)

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <opencv2/aruco/charuco.hpp>
+
 namespace mocap {
 
 cv::Mat RenderBoardView(const CameraIntrinsics& intrinsics, const BoardSpec& board, const RigidTransformd& cam_from_board,
@@ -15,6 +17,14 @@ cv::Mat RenderBoardView(const CameraIntrinsics& intrinsics, const BoardSpec& boa
   const double plane_offset = normal_in_cam.dot(cam_from_board.translation);
   const double square_m = board.square_size_m;
   const int samples = std::max(1, supersampling);
+  // ChArUco: OpenCV draws the board (one square of margin) and it is sampled as a texture.
+  constexpr int kTexturePxPerSquare = 240;
+  cv::Mat texture;
+  if (board.type == BoardType::kCharuco) {
+    MakeCharucoBoard(board)->draw(cv::Size((board.inner_corners_x + 3) * kTexturePxPerSquare,
+                                           (board.inner_corners_y + 3) * kTexturePxPerSquare),
+                                  texture, kTexturePxPerSquare, 1);
+  }
   for (int v = 0; v < image.rows; ++v) {
     for (int u = 0; u < image.cols; ++u) {
       double sum = 0.0;
@@ -36,7 +46,14 @@ cv::Mat RenderBoardView(const CameraIntrinsics& intrinsics, const BoardSpec& boa
             const int row = static_cast<int>(std::floor(point_in_board.y() / square_m)) + 1;
             const int columns = board.inner_corners_x + 1;
             const int rows = board.inner_corners_y + 1;
-            if (column >= -1 && column <= columns && row >= -1 && row <= rows) {
+            if (!texture.empty()) {
+              // Corner 0 sits two squares in from the texture's corner (margin, then a square).
+              const int texture_u = static_cast<int>(std::floor((point_in_board.x() / square_m + 2) * kTexturePxPerSquare));
+              const int texture_v = static_cast<int>(std::floor((point_in_board.y() / square_m + 2) * kTexturePxPerSquare));
+              if (texture_u >= 0 && texture_v >= 0 && texture_u < texture.cols && texture_v < texture.rows) {
+                value = texture.at<uchar>(texture_v, texture_u) > 127 ? kWhite : kBlack;
+              }
+            } else if (column >= -1 && column <= columns && row >= -1 && row <= rows) {
               const bool on_squares = column >= 0 && column < columns && row >= 0 && row < rows;
               value = on_squares && (column + row) % 2 == 0 ? kBlack : kWhite;
             }

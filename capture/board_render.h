@@ -11,8 +11,8 @@ namespace mocap {
 
 // A CV_8UC1 image of intrinsics' size showing `board` at cam_from_board on a grey background,
 // anti-aliased by `supersampling` x `supersampling` samples per pixel. The outer square diagonal
-// to corner 0 is dark (the orientation capture/board_detection.h expects). Lens distortion is
-// honoured (slower: one undistortion per sample).
+// to corner 0 is dark (the orientation capture/board_detection.h expects); ChArUco boards are
+// drawn by OpenCV. Lens distortion is honoured (slower: one undistortion per sample).
 cv::Mat RenderBoardView(const CameraIntrinsics& intrinsics, const BoardSpec& board, const RigidTransformd& cam_from_board,
                         int supersampling = 2);
 

@@ -42,8 +42,9 @@ RigidTransformd FromParameters(const PoseParameters& parameters) {
 }
 
 // Sum of squared reprojection errors (pixels^2) of one view under cam_from_board.
-double ViewSquaredError(const CameraIntrinsics& intrinsics, const std::vector<Eigen::Vector3d>& corners_in_board,
-                        const BoardDetection& detection, const RigidTransformd& cam_from_board) {
+double ViewSquaredError(const CameraIntrinsics& intrinsics, const BoardSpec& board, const BoardDetection& detection,
+                        const RigidTransformd& cam_from_board) {
+  const std::vector<Eigen::Vector3d> corners_in_board = board.CornersInBoard(detection);
   double sum = 0.0;
   for (size_t k = 0; k < corners_in_board.size(); ++k) {
     const Eigen::Vector3d corner_in_cam = cam_from_board * corners_in_board[k];
@@ -72,8 +73,6 @@ RigSolution InitialRigPoses(const BoardSpec& board, const RigBoardObservations& 
   CheckObservations(observations, options);
   const int num_cameras = static_cast<int>(observations.cameras.size());
   const int num_frames = static_cast<int>(observations.frames.size());
-  const std::vector<Eigen::Vector3d> corners_in_board = board.CornersInBoard();
-
   // Single-view board poses.
   std::vector<std::vector<std::optional<RigidTransformd>>> cam_from_board(num_cameras,
                                                                           std::vector<std::optional<RigidTransformd>>(num_frames));
@@ -99,7 +98,7 @@ RigSolution InitialRigPoses(const BoardSpec& board, const RigBoardObservations& 
       for (int c = 0; c < num_cameras; ++c) {
         if (!solution.cam_from_rig[c] || !cam_from_board[c][f]) continue;
         const double error =
-            ViewSquaredError(observations.intrinsics[c], corners_in_board, *observations.detections[c][f], *cam_from_board[c][f]);
+            ViewSquaredError(observations.intrinsics[c], board, *observations.detections[c][f], *cam_from_board[c][f]);
         if (error < best_error) {
           best_error = error;
           solution.rig_from_board[f] = solution.cam_from_rig[c]->Inverse() * *cam_from_board[c][f];
@@ -121,7 +120,7 @@ RigSolution InitialRigPoses(const BoardSpec& board, const RigBoardObservations& 
             *cam_from_board[c][candidate_frame] * solution.rig_from_board[candidate_frame]->Inverse();
         double error = 0.0;
         for (int f : shared) {
-          error += ViewSquaredError(observations.intrinsics[c], corners_in_board, *observations.detections[c][f],
+          error += ViewSquaredError(observations.intrinsics[c], board, *observations.detections[c][f],
                                     candidate * *solution.rig_from_board[f]);
         }
         if (error < best_error) {
@@ -141,8 +140,6 @@ RigSolution AdjustRig(const BoardSpec& board, const RigBoardObservations& observ
   CheckObservations(observations, options);
   const int num_cameras = static_cast<int>(observations.cameras.size());
   const int num_frames = static_cast<int>(observations.frames.size());
-  const std::vector<Eigen::Vector3d> corners_in_board = board.CornersInBoard();
-
   std::vector<PoseParameters> camera_parameters(num_cameras);
   std::vector<PoseParameters> board_parameters(num_frames);
   for (int c = 0; c < num_cameras; ++c) {
@@ -158,6 +155,7 @@ RigSolution AdjustRig(const BoardSpec& board, const RigBoardObservations& observ
     for (int f = 0; f < num_frames; ++f) {
       if (!initial.rig_from_board[f] || !observations.detections[c][f]) continue;
       const BoardDetection& detection = *observations.detections[c][f];
+      const std::vector<Eigen::Vector3d> corners_in_board = board.CornersInBoard(detection);
       for (size_t k = 0; k < corners_in_board.size(); ++k) {
         problem.AddResidualBlock(
             BoardCornerReprojectionCost::Create(observations.intrinsics[c], corners_in_board[k], detection.corners_px[k]),
@@ -197,7 +195,6 @@ RigSolution AdjustRig(const BoardSpec& board, const RigBoardObservations& observ
 void ComputeRigErrors(const BoardSpec& board, const RigBoardObservations& observations, RigSolution* solution) {
   const int num_cameras = static_cast<int>(observations.cameras.size());
   const int num_frames = static_cast<int>(observations.frames.size());
-  const std::vector<Eigen::Vector3d> corners_in_board = board.CornersInBoard();
   solution->camera_rms_px.assign(num_cameras, 0.0);
   solution->camera_rms_mm.assign(num_cameras, 0.0);
   solution->camera_corners.assign(num_cameras, 0);
@@ -215,6 +212,7 @@ void ComputeRigErrors(const BoardSpec& board, const RigBoardObservations& observ
     for (int f = 0; f < num_frames; ++f) {
       if (!solution->rig_from_board[f] || !observations.detections[c][f]) continue;
       const RigidTransformd cam_from_board = *solution->cam_from_rig[c] * *solution->rig_from_board[f];
+      const std::vector<Eigen::Vector3d> corners_in_board = board.CornersInBoard(*observations.detections[c][f]);
       double frame_squared_px = 0.0;
       for (size_t k = 0; k < corners_in_board.size(); ++k) {
         const Eigen::Vector3d corner_in_cam = cam_from_board * corners_in_board[k];

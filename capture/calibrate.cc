@@ -80,9 +80,10 @@ std::vector<cv::Point2f> ImagePoints(const BoardDetection& detection) {
   return points;
 }
 
-std::vector<cv::Point3f> ObjectPoints(const BoardSpec& board) {
+// Board-frame positions of a view's corners as OpenCV points.
+std::vector<cv::Point3f> ObjectPoints(const BoardSpec& board, const BoardDetection& detection) {
   std::vector<cv::Point3f> points;
-  for (const Eigen::Vector3d& corner : board.CornersInBoard()) points.emplace_back(corner.x(), corner.y(), corner.z());
+  for (const Eigen::Vector3d& corner : board.CornersInBoard(detection)) points.emplace_back(corner.x(), corner.y(), corner.z());
   return points;
 }
 
@@ -192,7 +193,7 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, const CameraBoardVi
   std::vector<std::vector<cv::Point2f>> image_points;
   std::set<int> covered;
   for (int index : selected) {
-    object_points.push_back(ObjectPoints(board));
+    object_points.push_back(ObjectPoints(board, *views.detections[index]));
     image_points.push_back(ImagePoints(*views.detections[index]));
     const std::set<int> cells = CoveredCells(*views.detections[index], views.width_px, views.height_px);
     covered.insert(cells.begin(), cells.end());
@@ -248,10 +249,10 @@ std::optional<RigidTransformd> EstimateBoardPose(const CameraIntrinsics& intrins
   cv::Vec3d rotation, translation;
   bool ok = false;
   try {
-    ok = cv::solvePnP(ObjectPoints(board), ImagePoints(detection), camera_matrix, distortion, rotation, translation,
+    ok = cv::solvePnP(ObjectPoints(board, detection), ImagePoints(detection), camera_matrix, distortion, rotation, translation,
                       false, cv::SOLVEPNP_IPPE);
     if (ok) {
-      ok = cv::solvePnP(ObjectPoints(board), ImagePoints(detection), camera_matrix, distortion, rotation, translation,
+      ok = cv::solvePnP(ObjectPoints(board, detection), ImagePoints(detection), camera_matrix, distortion, rotation, translation,
                         true, cv::SOLVEPNP_ITERATIVE);
     }
   } catch (const cv::Exception& error) {

@@ -89,6 +89,7 @@ int FindFrame(const std::vector<std::string>& frames, const std::string& name_or
 RigCalibrationResult CalibrateRig(const RigCalibrationOptions& options) {
   if (!options.Check()) throw InputError("calibrate: invalid options (see above)");
   RigCalibrationResult result;
+  result.board = options.board;
   char text[512];
 
   // 1. Intrinsics, per camera.
@@ -411,8 +412,12 @@ cv::Mat DrawRigTopView(const RigCalibrationResult& result, int size_px) {
     for (const auto& rig_from_board : result.adjusted->rig_from_board) {
       if (!rig_from_board) continue;
       std::vector<Eigen::Vector2d> outline;
-      const std::vector<Eigen::Vector3d> corners = BoardSpec().CornersInBoard();
-      for (int k : {0, 6, 27, 21}) outline.push_back(plane(world_from_rig * (*rig_from_board * corners[k])));
+      const std::vector<Eigen::Vector3d> corners = result.board.CornersInBoard();
+      const int columns = result.board.inner_corners_x;
+      const int last = result.board.NumCorners() - 1;
+      for (int k : {0, columns - 1, last, last - columns + 1}) {
+        outline.push_back(plane(world_from_rig * (*rig_from_board * corners[k])));
+      }
       boards.push_back(outline);
     }
   }

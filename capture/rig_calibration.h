@@ -50,6 +50,8 @@ struct RigCalibrationOptions {
 
 // Everything the pipeline found.
 struct RigCalibrationResult {
+  // The board that was used.
+  BoardSpec board;
   // The cameras in the world frame (posed ones only when extrinsics were calibrated).
   Calibration calibration;
   // Per camera of the intrinsic calibration (empty when intrinsics came from a file).

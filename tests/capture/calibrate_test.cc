@@ -52,6 +52,7 @@ TEST(BoardSpec, ParsesTextAndRejectsBadText) {
   EXPECT_THROW(ParseBoardSpec("checkerboard:1x7:0.06"), InputError);
   EXPECT_THROW(ParseBoardSpec("checkerboard:4x7:-1"), InputError);
   EXPECT_THROW(ParseBoardSpec("charuco:5x7"), InputError);
+  EXPECT_THROW(ParseBoardSpec("circles:4x7:0.06"), InputError);
 }
 
 TEST(BoardDetection, FindsTheBoardInTheRealImages) {
@@ -170,6 +171,60 @@ TEST(BoardDetection, ReadsEveryNthFrameOfAVideoAndNamesTheMisses) {
   EXPECT_FALSE(views.detections[1]);
   // Corner 0 where it was drawn (MJPG compression and rendering blur: well under a pixel).
   EXPECT_LT((views.detections[0]->corners_px[0] - first_corner_px[0]).norm(), 0.3);
+}
+
+TEST(Charuco, DetectsRenderedViewsInTheBoardFrameAndCalibratesFromThem) {
+  const BoardSpec board = ParseBoardSpec("charuco:5x7:0.04:0.03:DICT_4X4_50");
+  ASSERT_EQ(board.type, BoardType::kCharuco);
+  EXPECT_EQ(board.NumCorners(), 24);
+  EXPECT_EQ(board.ToString(), "charuco:5x7:0.04:0.03:DICT_4X4_50");
+  EXPECT_THROW(ParseBoardSpec("charuco:5x7:0.04:0.05"), InputError);  // marker larger than square
+  EXPECT_THROW(ParseBoardSpec("charuco:5x7:0.04:0.03:DICT_9X9_1"), InputError);
+
+  CameraIntrinsics truth;
+  truth.fx = truth.fy = 800;
+  truth.cx = 405;
+  truth.cy = 295;
+  truth.width_px = 800;
+  truth.height_px = 600;
+  CameraBoardViews views;
+  views.camera = "charuco_cam";
+  views.width_px = truth.width_px;
+  views.height_px = truth.height_px;
+  double worst_corner_px = 0.0;
+  int partial_views = 0;
+  for (int view = 0; view < 8; ++view) {
+    // Tilted views across the image; the last two leave part of the board outside it.
+    const double angle = 0.35 * std::sin(1.3 * view + 0.4);
+    const Eigen::Vector3d axis(std::cos(0.9 * view), std::sin(0.9 * view), 0.2);
+    const Eigen::Vector3d offset(-0.12 + 0.05 * (view % 3) + (view >= 6 ? 0.33 : 0.0), -0.08 + 0.04 * (view % 2),
+                                 0.55 + 0.05 * (view % 4));
+    const RigidTransformd cam_from_board(Eigen::Quaterniond(Eigen::AngleAxisd(angle, axis.normalized())), offset);
+    const cv::Mat image = RenderBoardView(truth, board, cam_from_board);
+    const auto detection = DetectBoard(image, board);
+    ASSERT_TRUE(detection) << "view " << view;
+    ASSERT_EQ(detection->corner_ids.size(), detection->corners_px.size());
+    if (static_cast<int>(detection->corner_ids.size()) < board.NumCorners()) ++partial_views;
+    // Each corner where its id says it is: the board frame agrees with OpenCV's numbering.
+    const std::vector<Eigen::Vector3d> corners = board.CornersInBoard(*detection);
+    for (size_t k = 0; k < corners.size(); ++k) {
+      const Eigen::Vector2d expected = ProjectToImage(truth, Eigen::Vector3d(cam_from_board * corners[k]));
+      worst_corner_px = std::max(worst_corner_px, (detection->corners_px[k] - expected).norm());
+    }
+    views.frame_names.push_back("view " + std::to_string(view));
+    views.detections.push_back(detection);
+  }
+  std::printf("ChArUco: worst corner %.3f px from its projection; %d partial views\n", worst_corner_px, partial_views);
+  // Measured 0.40 px (1.2 px before the re-refinement that undoes OpenCV 4.6's half-pixel shift).
+  EXPECT_LT(worst_corner_px, 0.6);
+  EXPECT_GE(partial_views, 1);
+  const IntrinsicsResult result = CalibrateIntrinsics(board, views);
+  std::printf("ChArUco intrinsics: RMS %.3f px, fx %.1f fy %.1f cx %.1f cy %.1f (truth 800 800 405 295)\n", result.rms_px,
+              result.intrinsics.fx, result.intrinsics.fy, result.intrinsics.cx, result.intrinsics.cy);
+  // Measured fx 803.0, cx 400.0, RMS 0.19 px from eight views.
+  EXPECT_LT(std::abs(result.intrinsics.fx / truth.fx - 1), 0.01);
+  EXPECT_LT(std::abs(result.intrinsics.cx - truth.cx), 8.0);
+  EXPECT_LT(result.rms_px, 0.4);
 }
 
 TEST(Intrinsics, TooFewViewsIsAnInputErrorNamingTheCamera) {

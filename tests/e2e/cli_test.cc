@@ -13,6 +13,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "capture/board_detection.h"
 #include "capture/board_render.h"
 #include "capture/camera_rig.h"
 #include "core/calibration.h"
@@ -224,10 +225,10 @@ TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
 namespace mocap {
 namespace {
 
-// A 3 m ring of four cameras and rendered board views: frame 0 the board on the floor (corner 0
+// A 3 m ring of four cameras and rendered views of a board with 4 x 7 inner corners of 60 mm: frame 0 the board on the floor (corner 0
 // at the world origin, printed face up), then boards held in the middle facing each pair of
 // neighbouring cameras. Writes <dir>/truth.toml and <dir>/views/<camera>/frame_NN.png.
-Calibration WriteBoardViews(const fs::path& dir) {
+Calibration WriteBoardViews(const fs::path& dir, const BoardSpec& board = BoardSpec()) {
   RingRigOptions ring;
   ring.num_cameras = 4;
   ring.radius_m = 1.5;
@@ -238,7 +239,6 @@ Calibration WriteBoardViews(const fs::path& dir) {
   ring.horizontal_fov_deg = 62;
   const Calibration rig = RingRig(ring);
   WriteCalibrationToml(rig, dir / "truth.toml");
-  const BoardSpec board;  // 4 x 7 inner corners, 60 mm
   std::vector<RigidTransformd> world_from_board = {
       RigidTransformd(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())), Eigen::Vector3d::Zero())};
   const Eigen::Vector3d board_middle(0.18, 0.09, 0.0);
@@ -333,6 +333,31 @@ TEST(CliTest, CalibrateRecoversARenderedRigFromAFloorBoardOrSurveyedPoints) {
     }
   }
 
+}
+
+TEST(CliTest, CalibrateRecoversARenderedRigFromACharucoBoard) {
+  const fs::path dir = TestDir("calibrate_charuco_" + std::to_string(::getpid()));
+  // 4 x 7 inner corners of 120 mm: the markers need about 3 px a bit, which 60 mm squares do not
+  // give at 2.5 m in these 640 x 480 views (the floor board is then not found).
+  const std::string board = "charuco:5x8:0.12:0.09:DICT_4X4_50";
+  const Calibration truth = WriteBoardViews(dir, ParseBoardSpec(board));
+  const RunResult run = RunMocap("calibrate --board " + board + " --initial " + (dir / "truth.toml").string() +
+                                 " --extrinsics " + (dir / "views").string() + " --floor-frame 0 --out " +
+                                 (dir / "rig.toml").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const Calibration solved = ReadCalibrationToml(dir / "rig.toml");
+  ASSERT_EQ(solved.cameras.size(), 4u);
+  double worst_deg = 0.0, worst_mm = 0.0;
+  for (const Camera& camera : truth.cameras) {
+    const Camera* found = solved.Find(camera.name);
+    ASSERT_NE(found, nullptr) << camera.name;
+    worst_deg = std::max(worst_deg, AngleBetween(found->cam_from_world.rotation, camera.cam_from_world.rotation) * 180 / M_PI);
+    worst_mm = std::max(worst_mm, 1000 * (CameraCenterInWorld(*found) - CameraCenterInWorld(camera)).norm());
+  }
+  std::printf("rendered ChArUco rig through mocap calibrate: worst rotation error %.4f deg, position %.2f mm\n",
+              worst_deg, worst_mm);
+  EXPECT_LT(worst_deg, 0.3);
+  EXPECT_LT(worst_mm, 12.0);
 }
 
 TEST(CliTest, CalibrateRefusesACameraWithoutTheBoardAndMixedImageSizes) {
