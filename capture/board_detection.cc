@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <set>
 
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
@@ -215,6 +216,13 @@ std::optional<BoardDetection> DetectCharuco(const cv::Mat& gray, const BoardSpec
     return std::nullopt;
   }
   if (static_cast<int>(corner_ids.size()) < options.min_charuco_corners) return std::nullopt;
+  // Corners on one line of the board fix no pose (PnP and calibrateCamera fail on them).
+  std::set<int> rows, columns;
+  for (int id : corner_ids) {
+    rows.insert(id / board.inner_corners_x);
+    columns.insert(id % board.inner_corners_x);
+  }
+  if (rows.size() < 2 || columns.size() < 2) return std::nullopt;
   // OpenCV 4.6 returns the refined corners half a pixel off (its cornerSubPix call shifts them;
   // opencv/opencv#28380): refine again in absolute coordinates, with a window that stays off the
   // markers' edges (the white rim between a marker and its square's corner).
