@@ -2,6 +2,7 @@
 add_executable(mocap
   calib_commands.cc
   capture_commands.cc
+  calibrate_commands.cc
   commands.cc
   corpus_commands.cc
   learn_commands.cc

@@ -3,6 +3,7 @@
 
 #include "app/calib_commands.h"
 #include "app/capture_commands.h"
+#include "app/calibrate_commands.h"
 #include "app/command.h"
 #include "app/corpus_commands.h"
 #include "app/learn_commands.h"
@@ -38,6 +39,8 @@ const std::vector<Command>& Commands() {
        DefineSilhouettes},
       {"record", "Record live V4L2 cameras into a sequence folder", DefineRecord},
       {"calib", "Calibrations: convert to calibration.toml, check against videos", DefineCalib},
+      {"calibrate", "Calibrate cameras from board images: intrinsics, extrinsics, world frame, checks",
+       DefineCalibrate},
       {"track", "Track a sequence: pose from multi-view silhouettes", DefineTrack},
       {"eval", "Score a track against a sequence's ground truth", DefineEval},
   };

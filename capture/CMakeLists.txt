@@ -2,6 +2,10 @@
 # rasteriser that draws meshes into images, and synthetic sequences rendered with it.
 add_library(mocap_capture
   background_model.cc
+  board_detection.cc
+  board_render.cc
+  bundle_adjustment.cc
+  calibrate.cc
   calibration_check.cc
   calibration_import.cc
   camera_rig.cc
@@ -11,6 +15,7 @@ add_library(mocap_capture
   mask_noise.cc
   plot.cc
   recording.cc
+  rig_calibration.cc
   mesh_render.cc
   multi_camera_reader.cc
   sequence.cc
@@ -18,7 +23,9 @@ add_library(mocap_capture
   sequence_silhouettes.cc
   silhouette.cc
   visual_hull.cc
+  world_frame.cc
 )
 target_link_libraries(mocap_capture
-  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_video
+  PUBLIC mocap_model opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_video opencv_calib3d
+         opencv_aruco
   PRIVATE mocap_warnings LibXml2::LibXml2)
