@@ -52,7 +52,7 @@ CommandRunner DefineCalibConvert(CLI::App* command) {
     std::string out;
     bool force = false;
     std::string image_size;
-    bool plain_distortion = false;
+    bool pose2sim_distortion = false;
   };
   auto options = std::make_shared<Options>();
   command->add_option("IN", options->in,
@@ -63,9 +63,9 @@ CommandRunner DefineCalibConvert(CLI::App* command) {
   command->add_flag("--force", options->force, "Replace an existing OUT");
   command->add_option("--image-size", options->image_size,
                       "EasyMocap: WIDTHxHEIGHT for cameras without W_/H_ in intri.yml");
-  command->add_flag("--plain-distortion", options->plain_distortion,
-                    "Qualisys: distortion coefficients are plain, not in 1/64 units (QTM's own "
-                    "export; Pose2Sim-made files need the default)");
+  command->add_flag("--pose2sim-distortion", options->pose2sim_distortion,
+                    "Qualisys: divide the distortion coefficients by 64 as Pose2Sim does (reproduces "
+                    "its calibration.toml; the plain coefficients fit the real lenses)");
   command->footer(
       "Converts a calibration made by another tool to calibration.toml (DESIGN.md). The format\n"
       "follows from IN: a folder or intri.yml/extri.yml is EasyMocap, .qca.txt is Qualisys.\n"
@@ -78,7 +78,7 @@ CommandRunner DefineCalibConvert(CLI::App* command) {
                      &import_options.easymocap.width_px_when_missing,
                      &import_options.easymocap.height_px_when_missing);
     }
-    import_options.qualisys.distortion_in_sub_pixel_units = !options->plain_distortion;
+    import_options.qualisys.distortion_in_sub_pixel_units = options->pose2sim_distortion;
     if (fs::exists(options->out) && !options->force) {
       throw InputError(options->out + ": exists; pass --force to replace it");
     }

@@ -1,6 +1,7 @@
 // Silhouette speed: the default body rendered over generated background plates (sensor noise
 // added) for the 4 cameras of the Pose2Sim rig at 544×960; each camera's background model is its
-// plate. One frame is all 4 cameras: the colour test, clean-up, and the inside/outside
+// plate. One frame is all 4 cameras: the colour test, clean-up, the agreement between cameras
+// (visual hull, 4 cm voxels), and the inside/outside
 // distance transforms at the tracker's working size (half). Target: ≤ 10 ms a frame on 2 cores.
 //
 // Run: build/bench/silhouette_bench --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
@@ -9,6 +10,7 @@
 
 #include "bench/bench_scene.h"
 #include "capture/silhouette.h"
+#include "capture/visual_hull.h"
 #include "core/parallel.h"
 
 namespace mocap {
@@ -20,6 +22,7 @@ struct SilhouetteScene {
   std::vector<cv::Rect> boxes;  // bounding boxes of the regions
   std::vector<std::vector<cv::Mat>> frames;  // [frame][camera]
   SilhouetteOptions options;
+  std::unique_ptr<VisualHullFilter> hull;
 };
 
 const SilhouetteScene& TheSilhouetteScene() {
@@ -36,6 +39,8 @@ const SilhouetteScene& TheSilhouetteScene() {
       silhouettes.regions.push_back(PersonRegion(camera, focus, Eigen::Vector3d::UnitZ(), 1.3, 1.4, 1.0));
       silhouettes.boxes.push_back(cv::boundingRect(silhouettes.regions.back()));
     }
+    silhouettes.hull = std::make_unique<VisualHullFilter>(scene.rig.cameras, focus, Eigen::Vector3d::UnitZ(),
+                                                          VisualHullOptions{0.04, 1.3, 1.4, 1, 3});
     for (const Mesh& mesh : scene.meshes) {
       std::vector<cv::Mat> views;
       for (size_t c = 0; c < scene.rig.cameras.size(); ++c) {
@@ -88,7 +93,22 @@ void BM_DistanceTransformsHalfSize(benchmark::State& state) {
 }
 BENCHMARK(BM_DistanceTransformsHalfSize)->Unit(benchmark::kMillisecond);
 
-// The whole per-frame silhouette stage; state.range(0) threads over cameras.
+// The agreement check over the 4 cameras' masks.
+void BM_VisualHullFourCameras(benchmark::State& state) {
+  const SilhouetteScene& scene = TheSilhouetteScene();
+  std::vector<cv::Mat> masks;
+  for (size_t c = 0; c < scene.backgrounds.size(); ++c) {
+    masks.push_back(CleanSilhouette(ForegroundMask(scene.frames[0][c], scene.backgrounds[c], scene.options, scene.boxes[c]),
+                                    scene.regions[c], scene.options));
+  }
+  for (auto _ : state) {
+    std::vector<cv::Mat> cut = scene.hull->Apply(masks);
+    benchmark::DoNotOptimize(cut[0].data);
+  }
+}
+BENCHMARK(BM_VisualHullFourCameras)->Unit(benchmark::kMillisecond);
+
+// The whole per-frame silhouette stage (colour test, clean-up, agreement, distance transforms); state.range(0) threads over cameras.
 void BM_SilhouettesFourCameras(benchmark::State& state) {
   const SilhouetteScene& scene = TheSilhouetteScene();
   const int threads = static_cast<int>(state.range(0));
@@ -96,11 +116,15 @@ void BM_SilhouettesFourCameras(benchmark::State& state) {
   size_t frame = 0;
   for (auto _ : state) {
     const std::vector<cv::Mat>& views = scene.frames[frame++ % scene.frames.size()];
+    std::vector<cv::Mat> masks(cameras);
     ParallelFor(cameras, threads, [&](int c) {
-      const cv::Mat mask =
-          CleanSilhouette(ForegroundMask(views[c], scene.backgrounds[c], scene.options, scene.boxes[c]), scene.regions[c], scene.options);
+      masks[c] = CleanSilhouette(ForegroundMask(views[c], scene.backgrounds[c], scene.options, scene.boxes[c]),
+                                 scene.regions[c], scene.options);
+    });
+    masks = scene.hull->Apply(masks);
+    ParallelFor(cameras, threads, [&](int c) {
       cv::Mat small;
-      cv::resize(mask, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+      cv::resize(masks[c], small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
       SilhouetteDistances distances = DistanceTransforms(small);
       benchmark::DoNotOptimize(distances.inside_px.data);
     });

@@ -16,7 +16,8 @@
 //   - focal lengths and principal point are in sub-pixel units of 1/64 px on the sensor: divided
 //     by 64, minus the fov_video left/top for the principal point;
 //   - size = right - left + 1 by bottom - top + 1;
-//   - the distortion coefficients are divided by 64 as well (see QualisysImportOptions);
+//   - the distortion coefficients are plain numbers (Pose2Sim divides them by 64 too: see
+//     QualisysImportOptions);
 //   - the transform is the camera position in the world (x, y, z, millimetres) and a rotation
 //     matrix r11..r33 whose rows are the Qualisys camera axes in the world (camera_from_world),
 //     with the Qualisys camera frame looking along -Z with +Y up. OpenCV's frame looks along +Z
@@ -49,12 +50,14 @@ struct EasyMocapImportOptions {
 
 // Options of the Qualisys import.
 struct QualisysImportOptions {
-  // Divide the distortion coefficients by 64, like the intrinsics. Pose2Sim's converters do so
-  // in both directions (calib_toml_to_qca multiplies by 64, calib_qca_to_toml divides), and the
-  // shipped Calib.qca.txt was written by calib_toml_to_qca (its camera model "none" and
-  // point-count 999999999 are that tool's placeholders), so true reproduces the laboratory's
-  // calibration.toml. A file exported by QTM itself may hold plain coefficients: then false.
-  bool distortion_in_sub_pixel_units = true;
+  // Divide the distortion coefficients by 64, like the intrinsics, as Pose2Sim's converters do
+  // (calib_qca_to_toml divides, calib_toml_to_qca multiplies); true reproduces the laboratory's
+  // Calib_qualisys.toml from the shipped Calib.qca.txt. Off by default: the coefficients are
+  // plain numbers. Evidence: calibrating the four cameras from the recording's own checkerboard
+  // images (mocap calibrate) gives k1 = -0.057, -0.052, -0.037, -0.049 and k2 = 0.157, 0.149,
+  // 0.059, 0.135, the .qca's plain values (k1 about -0.047, k2 about 0.138), not the toml's
+  // (k1 about -0.0007), which leaves 2 px of distortion on average and 7 px at the corners out.
+  bool distortion_in_sub_pixel_units = false;
 };
 
 // Reads EasyMocap's intri.yml and extri.yml. Cameras in the order of intri.yml's `names`;

@@ -77,12 +77,16 @@ std::vector<uchar> VisualHullFilter::Vote(const std::vector<cv::Mat>& masks) con
   }
   // A voxel stays when few of the cameras that see it disagree.
   std::vector<uchar> keep(num_voxels_, 0);
+  std::vector<const uchar*> data(num_cameras, nullptr);
+  for (int c = 0; c < num_cameras; ++c) {
+    if (!masks[c].empty()) data[c] = masks[c].data;
+  }
   for (int v = 0; v < num_voxels_; ++v) {
     int inside = 0, outside = 0;
-    for (int c = 0; c < num_cameras; ++c) {
+    for (int c = 0; c < num_cameras && outside <= options_.allowed_misses; ++c) {
       const int pixel = pixels_[c][v];
-      if (masks[c].empty() || pixel < 0) continue;
-      (masks[c].data[pixel] != 0 ? inside : outside) += 1;
+      if (data[c] == nullptr || pixel < 0) continue;
+      (data[c][pixel] != 0 ? inside : outside) += 1;
     }
     keep[v] = inside >= options_.min_views && outside <= options_.allowed_misses;
   }
@@ -94,8 +98,15 @@ cv::Mat VisualHullFilter::Project(int camera, const std::vector<uchar>& voxels, 
   for (int v = 0; v < num_voxels_; ++v) {
     if (voxels[v] && pixels_[camera][v] >= 0) region.data[pixels_[camera][v]] = 255;
   }
+  // Grown within the bounding box of the projected voxels (plus the growth), not the image.
   const int radius = footprint_px_[camera] + margin_px;
-  cv::dilate(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1)));
+  cv::Rect box = cv::boundingRect(region);
+  if (box.area() == 0) return region;
+  box = cv::Rect(box.x - radius, box.y - radius, box.width + 2 * radius, box.height + 2 * radius) &
+        cv::Rect(cv::Point(), region.size());
+  cv::Mat grown = region(box);
+  // A square kernel: separable, so its cost does not grow with the radius.
+  cv::dilate(grown, grown, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius + 1, 2 * radius + 1)));
   return region;
 }
 

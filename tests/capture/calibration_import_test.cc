@@ -202,7 +202,9 @@ std::string WithoutUnderscores(std::string name) {
 }
 
 TEST_F(CalibrationImportTest, QualisysReproducesTheLaboratoryToml) {
-  const Calibration imported = ImportCalibration(kQualisysPath);
+  CalibrationImportOptions options;
+  options.qualisys.distortion_in_sub_pixel_units = true;  // as Pose2Sim converts
+  const Calibration imported = ImportCalibration(kQualisysPath, options);
   const Calibration lab = ReadCalibrationToml(kLabTomlPath);
   ASSERT_EQ(imported.cameras.size(), lab.cameras.size());
   double focal_px = 0, principal_point_px = 0, distortion = 0, rotation = 0, translation_m = 0;
@@ -248,10 +250,8 @@ TEST_F(CalibrationImportTest, QualisysReproducesTheLaboratoryToml) {
   EXPECT_LT(translation_m, 1e-12);
 }
 
-TEST_F(CalibrationImportTest, QualisysPlainDistortionOption) {
-  CalibrationImportOptions options;
-  options.qualisys.distortion_in_sub_pixel_units = false;
-  const Calibration imported = ImportCalibration(kQualisysPath, options);
+TEST_F(CalibrationImportTest, QualisysDistortionIsPlainByDefault) {
+  const Calibration imported = ImportCalibration(kQualisysPath);
   EXPECT_DOUBLE_EQ(imported.cameras.at(0).intrinsics.k1, -0.046183);
   EXPECT_DOUBLE_EQ(imported.cameras.at(0).intrinsics.p2, 0.00069);
 }

@@ -223,7 +223,7 @@ TEST(CliTest, CalibConvertWritesTheLaboratoryTomlAndNothingOnBadInput) {
   const fs::path dir = TestDir("calib");
   fs::create_directories(dir);
   const fs::path calibration = fs::path(MOCAP_SOURCE_DIR) / "data" / "pose2sim" / "calibration";
-  const RunResult convert = RunMocap("calib convert " + (calibration / "Calib.qca.txt").string() +
+  const RunResult convert = RunMocap("calib convert --pose2sim-distortion " + (calibration / "Calib.qca.txt").string() +
                                      " " + (dir / "calibration.toml").string());
   EXPECT_EQ(convert.exit_code, 0) << convert.output;
   EXPECT_THAT(convert.output, HasSubstr("4 cameras"));
