@@ -45,6 +45,9 @@ Frame CorruptFrame(int index, double timestamp_s, const std::string& reason) {
 // corrupt frames it skipped.
 class VideoFileSource : public FrameSource {
  public:
+  // Reads tried in a row before the rest of the file is given up as undecodable.
+  static constexpr int kMaxDecodeAttempts = 8;
+
   VideoFileSource(const fs::path& path, double fps_if_unknown) : path_(path), name_(path.stem().string()) {
     if (!fs::exists(path)) throw InputError(path.string() + ": no such video file");
     try {
@@ -75,12 +78,17 @@ class VideoFileSource : public FrameSource {
       return frame;
     }
     if (ended_) return EndFrame(next_index_, "end of " + path_.string());
+    // A packet that fails to decode makes read() fail once; the next call goes on with the
+    // next frame, so a few attempts get past a corrupt frame (its gap shows in the times).
     cv::Mat image;
     bool decoded = false;
-    try {
-      decoded = capture_.read(image) && !image.empty();
-    } catch (const cv::Exception& error) {
-      spdlog::warn("{}: decoding failed after frame {}: {}", path_.string(), next_index_ - 1, error.what());
+    for (int attempt = 0; attempt < kMaxDecodeAttempts && !decoded; ++attempt) {
+      try {
+        decoded = capture_.read(image) && !image.empty();
+      } catch (const cv::Exception& error) {
+        spdlog::warn("{}: decoding failed after frame {}: {}", path_.string(), next_index_ - 1, error.what());
+      }
+      if (frame_count_ > 0 && next_index_ + attempt + 1 >= frame_count_) break;
     }
     if (!decoded) {
       ended_ = true;

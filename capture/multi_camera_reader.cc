@@ -93,47 +93,38 @@ std::optional<FrameGroup> FrameGrouper::PopByIndex() {
 }
 
 std::optional<FrameGroup> FrameGrouper::PopByTimestamp() {
-  // Drop the frames that are too old to meet the newest head within the tolerance, until the
-  // heads agree or a camera runs dry.
-  for (;;) {
-    double newest_s = -std::numeric_limits<double>::infinity();
-    for (const std::deque<Frame>& frames : waiting_) {
-      if (!frames.empty()) newest_s = std::max(newest_s, frames.front().timestamp_s);
-    }
-    bool dropped = false;
-    for (size_t camera = 0; camera < waiting_.size(); ++camera) {
-      std::deque<Frame>& frames = waiting_[camera];
-      if (!frames.empty() && frames.front().timestamp_s < newest_s - tolerance_s_) {
-        frames.pop_front();
-        ++stats_[camera].frames_dropped;
-        dropped = true;
-        if (frames.empty() && !ended_[camera]) return std::nullopt;
-      }
-    }
-    if (!dropped) break;
+  // The group forms around the earliest waiting frame: every camera whose next frame lies within
+  // the tolerance of it joins; a camera whose next frame is later is missing from this group
+  // (its frame waits for the next one), so one camera's gap never costs the others frames.
+  double earliest_s = std::numeric_limits<double>::infinity();
+  for (const std::deque<Frame>& frames : waiting_) {
+    if (!frames.empty()) earliest_s = std::min(earliest_s, frames.front().timestamp_s);
   }
   FrameGroup group;
   group.index = next_index_++;
   double sum_s = 0;
   int count = 0;
   for (const std::deque<Frame>& frames : waiting_) {
-    if (!frames.empty()) {
+    if (!frames.empty() && frames.front().timestamp_s <= earliest_s + tolerance_s_) {
       sum_s += frames.front().timestamp_s;
       ++count;
     }
   }
-  group.timestamp_s = count > 0 ? sum_s / count : 0;
+  group.timestamp_s = sum_s / count;
   for (size_t c = 0; c < waiting_.size(); ++c) {
     std::deque<Frame>& frames = waiting_[c];
     if (frames.empty()) {
       group.frames.push_back(Missing(static_cast<int>(c), stats_[c].name + " ended: " + stats_[c].end_reason,
                                      group.index, group.timestamp_s));
-      continue;
+    } else if (frames.front().timestamp_s > earliest_s + tolerance_s_) {
+      group.frames.push_back(Missing(static_cast<int>(c), stats_[c].name + " has no frame within the tolerance",
+                                     group.index, group.timestamp_s));
+    } else {
+      Frame frame = std::move(frames.front());
+      frames.pop_front();
+      if (frame.status != FrameStatus::kOk) ++stats_[c].groups_missing;
+      group.frames.push_back(std::move(frame));
     }
-    Frame frame = std::move(frames.front());
-    frames.pop_front();
-    if (frame.status != FrameStatus::kOk) ++stats_[c].groups_missing;
-    group.frames.push_back(std::move(frame));
   }
   return group;
 }

@@ -36,7 +36,7 @@ struct CameraReadStats {
   std::string name;
   int frames_read = 0;     // frames delivered by the source (ok or corrupt)
   int frames_corrupt = 0;  // frames the source could not decode (gaps in files)
-  int frames_dropped = 0;  // live: frames thrown away because they found no partner in time or the queue was full
+  int frames_dropped = 0;  // live: frames thrown away because the camera's queue was full (the consumer fell behind)
   int groups_missing = 0;  // groups this camera is absent from (corrupt, dropped or ended)
   std::string end_reason;  // why the camera stopped, when it did
 };
@@ -45,8 +45,9 @@ struct CameraReadStats {
 // Frames are pushed per camera in the order the camera produced them.
 class FrameGrouper {
  public:
-  // `by_timestamp`: group live frames whose capture times lie within `tolerance_s` of each
-  // other; otherwise group by frame index.
+  // `by_timestamp`: each group holds, of every camera, the next frame within `tolerance_s` of
+  // the earliest waiting one (a camera without one is missing from the group); otherwise
+  // frames are grouped by index.
   FrameGrouper(std::vector<std::string> camera_names, bool by_timestamp, double tolerance_s, double fps);
 
   void Push(int camera, Frame frame);

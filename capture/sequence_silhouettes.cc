@@ -272,8 +272,9 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
                               : !camera.plate.Empty()                           ? "plate"
                                                                                 : "temporal";
     if (options.method == SilhouetteMethod::kMog2) {
+      // Trained on the empty scene when there is a plate, else on the sequence's own frames.
       std::vector<cv::Mat> training = camera.samples;
-      if (!camera.plate.Empty()) training.insert(training.end(), 5, camera.plate.colour);
+      if (!camera.plate.Empty()) training.assign(5, camera.plate.colour);
       if (training.empty()) throw InputError(sequence.string() + ": camera " + names[c] + " has no frames to train MOG2 on");
       camera.mog2 = std::make_unique<Mog2Silhouettes>(training, silhouette);
     } else if (camera.background.Empty()) {

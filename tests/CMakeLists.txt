@@ -35,6 +35,8 @@ mocap_add_test(model scan_fit_test LIBS mocap_model)
 mocap_add_test(model learning_test LIBS mocap_model)
 
 mocap_add_test(capture sequence_render_test LIBS mocap_capture opencv_videoio)
+mocap_add_test(capture frame_source_test LIBS mocap_capture)
+mocap_add_test(capture silhouette_test LIBS mocap_capture)
 mocap_add_test(capture calibration_import_test LIBS mocap_capture)
 mocap_add_test(capture calibration_check_test LIBS mocap_capture)
 mocap_add_test(capture calibrate_test LIBS mocap_capture)

@@ -54,7 +54,7 @@ TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   EXPECT_EQ(help.exit_code, 0);
   for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh", "makehuman-pack",
                               "makehuman-subject", "synth-scans", "scan-sheet", "retarget", "learn", "fit-scan",
-                              "render", "calibrate", "calib", "track", "eval"}) {
+                              "render", "silhouettes", "record", "calibrate", "calib", "track", "eval"}) {
     EXPECT_THAT(help.output, HasSubstr(command));
     const RunResult command_help = RunMocap(std::string(command) + " --help");
     EXPECT_EQ(command_help.exit_code, 0) << command;
@@ -217,6 +217,49 @@ TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
 
   EXPECT_EQ(RunMocap("no-such-command").exit_code, 2);
   EXPECT_EQ(RunMocap("synth-model --out " + (dir / "m.mbm").string() + " --rings 3").exit_code, 2);
+}
+
+// Capture commands: a device that does not exist, a sequence without frames, masks that exist.
+TEST(CliTest, CaptureCommandsNameWhatIsMissing) {
+  const fs::path dir = TestDir("capture");
+  fs::create_directories(dir / "seq");
+  const RunResult no_device = RunMocap("record --device /dev/no_such_camera --out " + (dir / "rec").string());
+  EXPECT_EQ(no_device.exit_code, 2);
+  EXPECT_THAT(no_device.output, HasSubstr("/dev/no_such_camera: no such video device"));
+  EXPECT_FALSE(fs::exists(dir / "rec"));
+
+  const RunResult no_calibration = RunMocap("silhouettes " + (dir / "seq").string());
+  EXPECT_EQ(no_calibration.exit_code, 2);
+  EXPECT_THAT(no_calibration.output, HasSubstr("calibration.toml: no calibration in the sequence"));
+  fs::copy_file(fs::path(MOCAP_SOURCE_DIR) / "data" / "pose2sim" / "balancing" / "calibration.toml",
+                dir / "seq" / "calibration.toml");
+  const RunResult no_frames = RunMocap("silhouettes " + (dir / "seq").string());
+  EXPECT_EQ(no_frames.exit_code, 2);
+  EXPECT_THAT(no_frames.output, HasSubstr("has usable frames"));
+  fs::create_directories(dir / "seq" / "masks");
+  const RunResult masks_exist = RunMocap("silhouettes " + (dir / "seq").string());
+  EXPECT_EQ(masks_exist.exit_code, 2);
+  EXPECT_THAT(masks_exist.output, HasSubstr("masks: already exists"));
+}
+
+// The shipped real recording: silhouettes of its first frames from video, with the sheet.
+TEST(CliTest, SilhouettesOfTheShippedRecording) {
+  const fs::path dir = TestDir("p2s");
+  const RunResult run = RunMocap("silhouettes " + (fs::path(MOCAP_SOURCE_DIR) / "data" / "pose2sim" / "balancing").string() +
+                                 " --out " + (dir / "masks").string() + " --frames 12 --working-scale 0.25");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_THAT(run.output, HasSubstr("12 frames, 4 cameras"));
+  EXPECT_THAT(run.output, HasSubstr("resampled"));  // cam01/cam02: 1080 wide against a calibrated 1088
+  for (const char* camera : {"cam01", "cam02", "cam03", "cam04"}) {
+    const cv::Mat mask = cv::imread((dir / "masks" / camera / "000011.png").string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(mask.empty()) << camera;
+    EXPECT_EQ(mask.rows, 1920);
+    // The person takes a few per cent of the image: neither nothing nor the whole scene.
+    const double share = cv::countNonZero(mask) / static_cast<double>(mask.total());
+    EXPECT_GT(share, 0.02) << camera;
+    EXPECT_LT(share, 0.2) << camera;
+  }
+  EXPECT_TRUE(fs::exists(dir / "masks" / "contact_sheet.png"));
 }
 
 TEST(CliTest, CalibConvertWritesTheLaboratoryTomlAndNothingOnBadInput) {
