@@ -47,6 +47,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(TinyGLTF REQUIRED)
 
 # Where the shipped assets live; the binary falls back to this folder when no path is given.
 set(MOCAP_DATA_DIR "${PROJECT_SOURCE_DIR}/data")

@@ -9,7 +9,7 @@ packages=(
   cmake ninja-build g++ ccache pkg-config
   libeigen3-dev libceres-dev libopencv-dev libopenmesh-dev
   nlohmann-json3-dev libtomlplusplus-dev libspdlog-dev libcli11-dev
-  libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev
+  libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libtinygltf-dev
 )
 
 missing=()

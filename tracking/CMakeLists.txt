@@ -1,7 +1,12 @@
 # mocap_tracking: the tracker (silhouette views, the per-frame pose fit, the sequence loop) and
-# the scoring of tracks against ground truth.
+# the scoring of tracks against ground truth, and the exports and pictures of a track (BVH, glTF,
+# TRC, analysis JSON).
 add_library(mocap_tracking
   evaluation.cc
+  export_bvh.cc
+  export_gltf.cc
+  export_track.cc
+  export_trc.cc
   pose_fitter.cc
   silhouette_view.cc
   tracker.cc
@@ -9,4 +14,4 @@ add_library(mocap_tracking
 )
 target_link_libraries(mocap_tracking
   PUBLIC mocap_capture Ceres::ceres nlohmann_json::nlohmann_json
-  PRIVATE mocap_warnings)
+  PRIVATE mocap_warnings TinyGLTF::TinyGLTF)
