@@ -2,6 +2,7 @@
 add_executable(mocap
   commands.cc
   corpus_commands.cc
+  export_commands.cc
   learn_commands.cc
   main.cc
   makehuman_commands.cc

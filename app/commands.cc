@@ -3,6 +3,7 @@
 
 #include "app/command.h"
 #include "app/corpus_commands.h"
+#include "app/export_commands.h"
 #include "app/learn_commands.h"
 #include "app/makehuman_commands.h"
 #include "app/model_commands.h"
@@ -34,6 +35,9 @@ const std::vector<Command>& Commands() {
       {"render", "Render a synthetic multi-view sequence with ground truth", DefineRender},
       {"track", "Track a sequence: pose from multi-view silhouettes", DefineTrack},
       {"eval", "Score a track against a sequence's ground truth", DefineEval},
+      {"export", "Write a track (or ground truth) as BVH, glTF binary, TRC or analysis JSON", DefineExport},
+      {"overlay", "Videos of a track drawn over its sequence, per camera and as a mosaic", DefineOverlay},
+      {"plot", "Plots of a track: joint angles, bone lengths, fit quality", DefinePlot},
   };
   return commands;
 }

@@ -38,7 +38,7 @@ mocap_add_test(capture sequence_render_test LIBS mocap_capture opencv_videoio)
 
 mocap_add_test(tracking evaluation_test LIBS mocap_tracking)
 mocap_add_test(tracking tracker_test LIBS mocap_tracking)
-mocap_add_test(tracking export_test LIBS mocap_tracking TinyGLTF::TinyGLTF)
+mocap_add_test(tracking export_test LIBS mocap_tracking TinyGLTF::TinyGLTF opencv_videoio)
 
 mocap_add_test(e2e configs_test LIBS mocap_tracking)
 mocap_add_test(e2e cli_test LIBS mocap_model)

@@ -7,9 +7,13 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <tiny_gltf.h>
 #include <unistd.h>
 
+#include "capture/camera_rig.h"
 #include "capture/sequence.h"
 #include "capture/sequence_render.h"
 #include "core/error.h"
@@ -23,6 +27,8 @@
 #include "tracking/export_gltf.h"
 #include "tracking/export_track.h"
 #include "tracking/export_trc.h"
+#include "tracking/overlay.h"
+#include "tracking/track_plots.h"
 
 namespace mocap {
 namespace {
@@ -46,6 +52,7 @@ struct TestTrack {
   fs::path folder;
   BodyShape shape;
   std::map<int, Pose> poses;  // by frame, posed frames only
+  std::vector<Pose> sequence_poses;  // every frame from 0, for rendering the sequence
 };
 
 // Removes the track folder when the test program ends.
@@ -67,8 +74,10 @@ const TestTrack& WalkTrack() {
     result.shape.bone_lengths_m *= 1.04;
     const RetargetedClip clip =
         RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, result.shape, kFps);
-    std::vector<Pose> poses(clip.poses.begin(), clip.poses.begin() + kFrames);
-    CentreMotion(Eigen::Vector2d(0.4, -0.3), &poses);
+    // Poses of sequence frames 0 .. kFirstFrame + kFrames - 1; the track holds the last kFrames.
+    result.sequence_poses.assign(clip.poses.begin(), clip.poses.begin() + kFirstFrame + kFrames);
+    CentreMotion(Eigen::Vector2d(0.4, -0.3), &result.sequence_poses);
+    const std::vector<Pose> poses(result.sequence_poses.begin() + kFirstFrame, result.sequence_poses.end());
     nlohmann::json lengths = nlohmann::json::object();
     for (int bone = 0; bone < model.NumBones(); ++bone) lengths[model.Tree().Name(bone)] = result.shape.bone_lengths_m[bone];
     for (int i = 0; i < kFrames; ++i) {
@@ -316,6 +325,82 @@ TEST(ExportTrackTest, MalformedTrcNamesFileAndLine) {
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("bad.trc:7: \"abc\" is not a number"), std::string::npos) << error.what();
   }
+}
+
+TEST(ExportTrackTest, FlexionAnglesFromJointCentres) {
+  JointSeries series;
+  series.joint_names = {"LeftUpLeg", "LeftLeg", "LeftFoot"};
+  series.frames = {0, 1};
+  Eigen::Matrix3Xd straight(3, 3), bent(3, 3);
+  straight << 0, 0, 0, 0, 0, 0, 1.0, 0.55, 0.1;
+  bent << 0, 0, 0.45, 0, 0, 0, 1.0, 0.55, 0.55;  // the shin turned 90 degrees to the front
+  series.joints_m = {straight, bent};
+  const std::vector<double> angles = FlexionAnglesDeg(series, "LeftLeg");
+  EXPECT_NEAR(angles[0], 0, 1e-6);
+  EXPECT_NEAR(angles[1], 90, 1e-9);
+  EXPECT_TRUE(std::isnan(FlexionAnglesDeg(series, "LeftForeArm")[0]));  // arm joints missing
+}
+
+TEST(ExportTrackTest, OverlayVideosDrawTheBodyOverEveryView) {
+  // A small two-camera rendering of the track's own motion, so the mesh lands on the person.
+  const BodyModel& model = DefaultModel();
+  const TestTrack& walk = WalkTrack();
+  RingRigOptions ring;
+  ring.num_cameras = 2;
+  ring.width_px = 120;
+  ring.height_px = 200;
+  SequenceRenderOptions render;
+  render.video = false;
+  render.threads = 1;
+  const fs::path sequence = walk.folder / "sequence";
+  RenderSequence(model, walk.shape, walk.sequence_poses, RingRig(ring), render, sequence, true);
+  const ExportTrack track = ReadExportTrack(model, walk.folder);
+  OverlayOptions options;
+  options.mosaic_tile_height_px = 100;
+  const fs::path out = walk.folder / "overlay";
+  const OverlayStats stats = WriteOverlayVideos(model, track, sequence, out, options, {kFirstFrame + 1});
+  EXPECT_EQ(stats.frames, kFrames);
+  EXPECT_EQ(stats.cameras, 2);
+  ASSERT_EQ(stats.videos.size(), 3u);
+  for (const fs::path& video : stats.videos) {
+    cv::VideoCapture capture(video.string());
+    ASSERT_TRUE(capture.isOpened()) << video;
+    EXPECT_EQ(static_cast<int>(capture.get(cv::CAP_PROP_FRAME_COUNT)), kFrames) << video;
+  }
+  // The drawing changed the frame where the body is (mesh tint, outline, skeleton) and left the
+  // rest: compare the overlay's first camera with the rendered image.
+  cv::VideoCapture capture((out / "cam_01.avi").string());
+  cv::Mat overlay;
+  ASSERT_TRUE(capture.read(overlay));
+  const cv::Mat original = cv::imread((sequence / "images" / "cam_01" / FrameFileName(kFirstFrame, "png")).string());
+  const cv::Mat mask = cv::imread(MaskPath(sequence, "cam_01", kFirstFrame).string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_EQ(overlay.size(), original.size());
+  // Outside: away from the body (lines, dots and contact rings reach a little beyond it) and
+  // above the contact caption at the bottom.
+  cv::Mat near_body;
+  cv::dilate(mask, near_body, cv::Mat::ones(15, 15, CV_8U));
+  double inside = 0, outside = 0;
+  int inside_count = 0, outside_count = 0;
+  for (int y = 0; y < mask.rows; ++y) {
+    for (int x = 0; x < mask.cols; ++x) {
+      const double change = cv::norm(cv::Vec3d(overlay.at<cv::Vec3b>(y, x)) - cv::Vec3d(original.at<cv::Vec3b>(y, x)));
+      if (mask.at<uint8_t>(y, x) > 127) {
+        inside += change;
+        ++inside_count;
+      } else if (near_body.at<uint8_t>(y, x) == 0 && y < mask.rows - 30) {
+        outside += change;
+        ++outside_count;
+      }
+    }
+  }
+  std::printf("overlay: mean change %.1f inside the body, %.1f away from it\n", inside / inside_count,
+              outside / outside_count);
+  ASSERT_GT(inside_count, 200);
+  // Away from the body only MJPG re-encoding changes pixels (6.5 levels on average measured); the
+  // tint and the skeleton move the body's pixels by tens.
+  EXPECT_GT(inside / inside_count, 25.0);
+  EXPECT_LT(outside / outside_count, 10.0);
+  EXPECT_TRUE(fs::exists(out / ("mosaic_" + FrameFileName(kFirstFrame + 1, "png"))));
 }
 
 // The real client: Blender 3.4 (Debian 12) imports both files headless. Optional: skipped with a

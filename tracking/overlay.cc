@@ -1,0 +1,275 @@
+#include "tracking/overlay.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "capture/contact_sheet.h"
+#include "capture/image_util.h"
+#include "capture/mesh_render.h"
+#include "capture/sequence.h"
+#include "capture/sequence_render.h"
+#include "core/calibration.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "core/progress.h"
+#include "model/body_state.h"
+#include "model/pose_io.h"
+
+namespace mocap {
+
+namespace fs = std::filesystem;
+
+bool OverlayOptions::Check() const {
+  bool ok = true;
+  if (!(mesh_opacity >= 0 && mesh_opacity <= 1)) {
+    spdlog::error("OverlayOptions: mesh_opacity must be in [0, 1]");
+    ok = false;
+  }
+  if (mosaic_tile_height_px < 16) {
+    spdlog::error("OverlayOptions: mosaic_tile_height_px must be at least 16");
+    ok = false;
+  }
+  if (mosaic_columns < 0) {
+    spdlog::error("OverlayOptions: mosaic_columns must not be negative");
+    ok = false;
+  }
+  return ok;
+}
+
+std::string ContactLegend(const OverlayBody& body) {
+  if (body.contact_source.empty()) return "";
+  std::string feet;
+  for (const auto& [name, in_contact] : body.contacts) {
+    if (in_contact) feet += (feet.empty() ? "" : ", ") + name;
+  }
+  return "contact (" + body.contact_source + "): " + (feet.empty() ? "none" : feet);
+}
+
+cv::Mat DrawOverlay(const BodyModel& model, const Camera& camera, const cv::Mat& image, const OverlayBody& body,
+                    const OverlayOptions& options, double pixels_per_screen_pixel) {
+  cv::Mat result = image.clone();
+  if (body.mesh == nullptr || body.joints_m == nullptr) {
+    cv::putText(result, "no pose", cv::Point(10, result.rows - 14), cv::FONT_HERSHEY_SIMPLEX, 0.6,
+                cv::Scalar(40, 40, 240), 2, cv::LINE_AA);
+    return result;
+  }
+  // The mesh: rendered alone, blended where it covers, outlined.
+  cv::Mat render(image.size(), CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::Mat depth(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
+  cv::Mat mask;
+  MeshRenderOptions render_options;
+  render_options.color_bgr = cv::Vec3f(250, 190, 80);  // light blue, apart from skin and clothes
+  RenderMesh(*body.mesh, camera, render_options, &render, &depth, &mask);
+  if (options.mesh_opacity > 0) {
+    cv::Mat blended;
+    cv::addWeighted(result, 1.0 - options.mesh_opacity, render, options.mesh_opacity, 0.0, blended);
+    blended.copyTo(result, mask);
+  }
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::drawContours(result, contours, -1, cv::Scalar(255, 230, 120), 1, cv::LINE_AA);
+
+  // The skeleton: every bone head joined to its parent's, joints as dots.
+  const KinematicTree& tree = model.Tree();
+  const double scale = std::max(1.0, pixels_per_screen_pixel);
+  auto pixel = [&](int bone) {
+    const Eigen::Vector2d point_in_image = ProjectWorldPoint(camera, body.joints_m->col(bone));
+    return cv::Point2d(point_in_image.x(), point_in_image.y());
+  };
+  auto in_front = [&](int bone) { return (camera.cam_from_world * Eigen::Vector3d(body.joints_m->col(bone))).z() > 0.05; };
+  for (int bone = 0; bone < model.NumBones(); ++bone) {
+    const int parent = tree.Parent(bone);
+    if (parent < 0 || !in_front(bone) || !in_front(parent)) continue;
+    const bool left = tree.Name(bone).rfind("Left", 0) == 0 || tree.Name(bone).rfind("LHip", 0) == 0;
+    const bool right = tree.Name(bone).rfind("Right", 0) == 0 || tree.Name(bone).rfind("RHip", 0) == 0;
+    const cv::Scalar colour = left ? cv::Scalar(240, 120, 30) : right ? cv::Scalar(40, 60, 230) : cv::Scalar(60, 200, 60);
+    cv::line(result, pixel(parent), pixel(bone), colour, static_cast<int>(std::lround(2 * scale)), cv::LINE_AA);
+  }
+  for (int bone = 0; bone < model.NumBones(); ++bone) {
+    if (in_front(bone)) cv::circle(result, pixel(bone), static_cast<int>(std::lround(2 * scale)), cv::Scalar(255, 255, 255), -1, cv::LINE_AA);
+  }
+
+  // Contacts: a ring at each foot in contact.
+  for (const auto& [name, in_contact] : body.contacts) {
+    const std::optional<int> bone = tree.Find(name);
+    if (!bone || !in_front(*bone) || !in_contact) continue;
+    cv::circle(result, pixel(*bone), static_cast<int>(std::lround(9 * scale)), cv::Scalar(60, 230, 60),
+               static_cast<int>(std::lround(2 * scale)), cv::LINE_AA);
+  }
+  if (!body.contact_source.empty()) {
+    cv::putText(result, ContactLegend(body),
+                cv::Point(10, result.rows - 14), cv::FONT_HERSHEY_SIMPLEX, 0.45 * scale, cv::Scalar(60, 230, 60),
+                static_cast<int>(std::lround(scale)), cv::LINE_AA);
+  }
+  return result;
+}
+
+namespace {
+
+// A video writer that writes under a temporary name and renames on Finish().
+class AtomicVideo {
+ public:
+  AtomicVideo(fs::path path, double fps, cv::Size size) : path_(std::move(path)) {
+    temporary_ = path_;
+    temporary_.replace_filename(path_.stem().string() + ".partial" + path_.extension().string());
+    writer_.open(temporary_.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps, size);
+    if (!writer_.isOpened()) throw InputError(temporary_.string() + ": cannot open a video for writing");
+  }
+  void Write(const cv::Mat& image) { writer_.write(image); }
+  void Finish() {
+    writer_.release();
+    std::error_code error;
+    fs::rename(temporary_, path_, error);
+    if (error) throw InputError(path_.string() + ": cannot rename the finished video: " + error.message());
+  }
+
+ private:
+  fs::path path_, temporary_;
+  cv::VideoWriter writer_;
+};
+
+// The region of `camera`'s image (width x height) that the bodies cover over all frames, grown
+// by a margin and to a 3:4 (width:height) aspect, inside the image; the whole image when no
+// body is in front of the camera.
+cv::Rect BodyRegion(const Camera& camera, const std::vector<Mesh>& meshes, cv::Size image_size) {
+  double low_x = std::numeric_limits<double>::infinity(), low_y = low_x, high_x = -low_x, high_y = -low_x;
+  for (const Mesh& mesh : meshes) {
+    for (Eigen::Index v = 0; v < mesh.vertices.cols(); v += 7) {
+      const Eigen::Vector3d vertex_in_world = mesh.vertices.col(v);
+      if ((camera.cam_from_world * vertex_in_world).z() < 0.05) continue;
+      const Eigen::Vector2d point_in_image = ProjectWorldPoint(camera, vertex_in_world);
+      low_x = std::min(low_x, point_in_image.x());
+      high_x = std::max(high_x, point_in_image.x());
+      low_y = std::min(low_y, point_in_image.y());
+      high_y = std::max(high_y, point_in_image.y());
+    }
+  }
+  if (!(high_x > low_x && high_y > low_y)) return cv::Rect(cv::Point(0, 0), image_size);
+  double height = 1.25 * (high_y - low_y), width = 1.25 * (high_x - low_x);
+  height = std::max(height, width * 4.0 / 3.0);
+  width = height * 3.0 / 4.0;
+  width = std::min(width, static_cast<double>(image_size.width));
+  height = std::min(height, static_cast<double>(image_size.height));
+  const double left = std::clamp(0.5 * (low_x + high_x) - 0.5 * width, 0.0, image_size.width - width);
+  const double top = std::clamp(0.5 * (low_y + high_y) - 0.5 * height, 0.0, image_size.height - height);
+  return cv::Rect(static_cast<int>(left), static_cast<int>(top), static_cast<int>(width), static_cast<int>(height)) &
+         cv::Rect(cv::Point(0, 0), image_size);
+}
+
+}  // namespace
+
+OverlayStats WriteOverlayVideos(const BodyModel& model, const ExportTrack& track, const fs::path& sequence,
+                                const fs::path& out_folder, const OverlayOptions& options,
+                                const std::vector<int>& png_frames) {
+  if (!options.Check()) throw InputError("overlay: invalid options (see above)");
+  const auto start = std::chrono::steady_clock::now();
+  const fs::path calibration_path = sequence / "calibration.toml";
+  if (!fs::exists(calibration_path)) throw InputError(sequence.string() + ": no calibration.toml");
+  const Calibration calibration = ReadCalibrationToml(calibration_path);
+  const SequenceInfo info = ReadSequenceInfo(sequence);
+  fs::create_directories(out_folder);
+
+  // Contacts: the track's, else the ground truth's.
+  bool track_contacts = false;
+  for (const ExportFrame& frame : track.frames) track_contacts = track_contacts || !frame.contacts.empty();
+  std::map<int, std::map<std::string, bool>> truth_contacts;
+  if (!track_contacts && fs::exists(sequence / "groundtruth" / "joints.json")) {
+    for (const GroundTruthFrame& frame : ReadGroundTruth(sequence).frames) truth_contacts[frame.frame] = frame.contacts;
+  }
+
+  // The body of every frame, posed once for all cameras.
+  std::vector<int> frames;
+  std::vector<Mesh> meshes(track.frames.size());
+  std::vector<Eigen::Matrix3Xd> joints(track.frames.size());
+  BodyState<double> state(model);
+  for (size_t i = 0; i < track.frames.size(); ++i) {
+    const ExportFrame& frame = track.frames[i];
+    frames.push_back(frame.frame);
+    if (!frame.has_pose) continue;
+    SetShape(model, frame.shape, &state);
+    SetPose(model, frame.pose, &state);
+    meshes[i].vertices = state.Positions();
+    meshes[i].faces = model.Data().faces;
+    joints[i] = JointPositions(model, frame.shape, frame.pose);
+  }
+
+  // Per camera: read its frames once, draw, write its video, keep a small copy for the mosaic.
+  OverlayStats stats;
+  stats.frames = static_cast<int>(frames.size());
+  stats.cameras = static_cast<int>(calibration.cameras.size());
+  std::vector<std::vector<cv::Mat>> tiles(frames.size());
+  std::vector<std::string> contact_legends(frames.size());
+  Progress progress("overlay", "views", static_cast<int>(calibration.cameras.size()));
+  for (const Camera& camera : calibration.cameras) {
+    const std::vector<cv::Mat> images = ReadColourFrames(sequence, camera.name, frames);
+    const fs::path path = out_folder / (camera.name + ".avi");
+    AtomicVideo video(path, info.fps, images.front().size());
+    const cv::Rect region =
+        options.crop_mosaic ? BodyRegion(camera, meshes, images.front().size()) : cv::Rect(cv::Point(0, 0), images.front().size());
+    const double tile_scale = static_cast<double>(options.mosaic_tile_height_px) / region.height;
+    for (size_t i = 0; i < frames.size(); ++i) {
+      OverlayBody body;
+      if (track.frames[i].has_pose) {
+        body.mesh = &meshes[i];
+        body.joints_m = &joints[i];
+      }
+      if (track_contacts) {
+        body.contacts = track.frames[i].contacts;
+        body.contact_source = "track";
+      } else if (truth_contacts.count(frames[i]) > 0) {
+        body.contacts = truth_contacts[frames[i]];
+        body.contact_source = "ground truth";
+      }
+      contact_legends[i] = ContactLegend(body);
+      const cv::Mat overlay = DrawOverlay(model, camera, images[i], body, options, 1.0 / tile_scale);
+      video.Write(overlay);
+      cv::Mat tile;
+      cv::resize(overlay(region), tile, cv::Size(), tile_scale, tile_scale, tile_scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+      tiles[i].push_back(tile);
+    }
+    video.Finish();
+    stats.videos.push_back(path);
+    progress.Advance(1);
+  }
+  progress.Finish();
+
+  // The mosaic of all views.
+  std::vector<std::string> labels;
+  for (const Camera& camera : calibration.cameras) labels.push_back(camera.name);
+  const int columns = options.mosaic_columns > 0
+                          ? options.mosaic_columns
+                          : static_cast<int>(std::ceil(std::sqrt(static_cast<double>(calibration.cameras.size()) * 1.5)));
+  const std::set<int> png_set(png_frames.begin(), png_frames.end());
+  std::unique_ptr<AtomicVideo> mosaic_video;
+  const fs::path mosaic_path = out_folder / "mosaic.avi";
+  for (size_t i = 0; i < frames.size(); ++i) {
+    // Views of different sizes are brought to the first one's size for the grid.
+    for (cv::Mat& tile : tiles[i]) {
+      if (tile.size() != tiles[i].front().size()) cv::resize(tile, tile, tiles[i].front().size());
+    }
+    std::vector<std::string> frame_labels = labels;
+    frame_labels[0] += "  frame " + std::to_string(frames[i]) + "  " + track.frames[i].status;
+    if (frame_labels.size() > 1) frame_labels[1] += "  " + contact_legends[i];
+    const cv::Mat mosaic = TileImages(tiles[i], columns, frame_labels);
+    if (!mosaic_video) mosaic_video = std::make_unique<AtomicVideo>(mosaic_path, info.fps, mosaic.size());
+    mosaic_video->Write(mosaic);
+    if (png_set.count(frames[i]) > 0) WritePng(mosaic, out_folder / ("mosaic_" + FrameFileName(frames[i], "png")));
+    tiles[i].clear();
+  }
+  mosaic_video->Finish();
+  stats.videos.push_back(mosaic_path);
+  for (int frame : png_frames) {
+    if (std::find(frames.begin(), frames.end(), frame) == frames.end()) {
+      spdlog::warn("overlay: --png frame {} is not in the track; no picture written", frame);
+    }
+  }
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return stats;
+}
+
+}  // namespace mocap

@@ -1,0 +1,32 @@
+// Plots of a track over time (`mocap plot`): joint angles, bone lengths and per-frame fit
+// quality, as PNG images drawn with PlotLines.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "capture/sequence.h"
+#include "model/body_model.h"
+#include "tracking/export_track.h"
+
+namespace mocap {
+
+// Flexion angles (degrees, 0 = straight) of the knees, elbows and hips measured from the joint
+// centres alone, so a track and a ground truth compare: the knee is the angle between thigh
+// (LeftUpLeg head to LeftLeg head) and shin (to LeftFoot), the elbow between upper arm (LeftArm
+// to LeftForeArm) and forearm (to LeftHand), the hip between the trunk's downward direction
+// (Spine1 to Hips) and the thigh; gaps where a frame has no pose. The plot stacks a panel per
+// joint (knee, hip, elbow), left and right, with `truth` (may be null) in paler colours.
+std::vector<double> FlexionAnglesDeg(const JointSeries& series, const std::string& joint);
+cv::Mat JointAnglePlot(const JointSeries& series, const JointSeries* truth);
+
+// Per-frame bone lengths (cm) of thigh, shin, upper arm, forearm and spine as the track's frame
+// files give them; with `truth` (may be null) its lengths are drawn as flat dashed references.
+cv::Mat BoneLengthPlot(const BodyModel& model, const ExportTrack& track, const GroundTruth* truth);
+
+// Per-frame fit quality: mean silhouette IoU (%) over the views, and lost frames marked at 0.
+cv::Mat FitQualityPlot(const ExportTrack& track);
+
+}  // namespace mocap
