@@ -63,6 +63,20 @@ ExportTrack ReadExportTrack(const BodyModel& model, const fs::path& folder) {
     frame.pose = frame_pose.pose;
     frame.shape = frame_pose.shape;
     ReadFitAndContacts(json, path, &frame);
+    if (json.contains("joints")) {
+      JsonObjectReader reader(json, path.string());
+      JsonObjectReader joints = reader.Child("joints");
+      frame.joints_m = Eigen::Matrix3Xd::Constant(3, model.NumBones(), kNaN);
+      for (const std::string& name : joints.Keys()) {
+        const std::optional<int> bone = model.Tree().Find(name);
+        if (!bone) throw InputError(joints.Where(name) + ": not a bone of model '" + model.Name() + "'");
+        frame.joints_m.col(*bone) = ReadJsonPoint(joints.Raw(name), joints.Where(name));
+      }
+    } else if (frame.has_pose) {
+      frame.joints_m = JointPositions(model, frame.shape, frame.pose);
+    } else {
+      frame.joints_m = Eigen::Matrix3Xd::Constant(3, model.NumBones(), kNaN);
+    }
     track.frames.push_back(std::move(frame));
   }
   std::sort(track.frames.begin(), track.frames.end(),
@@ -146,8 +160,7 @@ JointSeries JointSeriesOfTrack(const BodyModel& model, const ExportTrack& track)
   }
   for (const ExportFrame& frame : track.frames) {
     series.frames.push_back(frame.frame);
-    series.joints_m.push_back(frame.has_pose ? JointPositions(model, frame.shape, frame.pose)
-                                             : Eigen::Matrix3Xd::Constant(3, model.NumBones(), kNaN));
+    series.joints_m.push_back(frame.joints_m);
     series.status.push_back(frame.status);
     series.mean_silhouette_iou.push_back(frame.mean_silhouette_iou);
     series.contacts.push_back(frame.contacts);

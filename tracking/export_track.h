@@ -27,6 +27,10 @@ struct ExportFrame {
   Pose pose;
   // The frame's own bone lengths and shape (the tracker's body at that frame).
   BodyShape shape;
+  // World positions of the bone heads (3 x bones, model order) as the file's "joints" gives
+  // them (NaN columns for bones it does not name), else by forward kinematics of the pose; all
+  // NaN without either. Trackers that write joints only are exported as joint centres.
+  Eigen::Matrix3Xd joints_m;
   // fit.status; "ok" when the file has no fit section.
   std::string status = "ok";
   // Mean of fit.silhouette_iou (NaN when absent) and fit.cost (NaN when absent).
@@ -80,8 +84,7 @@ struct JointSeries {
   std::string source_kind;
 };
 
-// The joints of a track as forward kinematics of each frame's body and pose gives them (what the
-// tracker wrote under "joints").
+// The joints of a track (ExportFrame::joints_m).
 JointSeries JointSeriesOfTrack(const BodyModel& model, const ExportTrack& track);
 // The joints of a ground-truth sequence (groundtruth/joints.json holds joint positions only).
 JointSeries JointSeriesOfGroundTruth(const GroundTruth& truth);

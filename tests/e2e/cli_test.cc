@@ -47,7 +47,7 @@ TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   EXPECT_EQ(help.exit_code, 0);
   for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh", "makehuman-pack",
                               "makehuman-subject", "synth-scans", "scan-sheet", "retarget", "learn", "fit-scan",
-                              "render", "track", "eval"}) {
+                              "render", "track", "eval", "export", "overlay", "plot"}) {
     EXPECT_THAT(help.output, HasSubstr(command));
     const RunResult command_help = RunMocap(std::string(command) + " --help");
     EXPECT_EQ(command_help.exit_code, 0) << command;
@@ -165,6 +165,23 @@ TEST(CliTest, RenderedGroundTruthAsATrackScoresZero) {
   EXPECT_NEAR(report["bone_length_error_mm"].get<double>(), 0, 1e-6);
   EXPECT_EQ(report["joints"].size(), 31u);
   EXPECT_TRUE(fs::exists(dir / "track" / "eval.png"));
+
+  // The ground truth and the track made of it export as the same joint centres; the ground truth
+  // has no rotations, so BVH of it is refused with the reason.
+  const RunResult truth_trc = RunMocap("export " + sequence.string() + " --format trc -o " + (dir / "truth.trc").string());
+  ASSERT_EQ(truth_trc.exit_code, 0) << truth_trc.output;
+  const RunResult track_trc = RunMocap("export " + (dir / "track").string() + " --format trc -o " + (dir / "track.trc").string());
+  ASSERT_EQ(track_trc.exit_code, 0) << track_trc.output;
+  const std::string truth_text = ReadFileToString(dir / "truth.trc");
+  const std::string track_text = ReadFileToString(dir / "track.trc");
+  EXPECT_EQ(truth_text.substr(truth_text.find('\n')), track_text.substr(track_text.find('\n')));
+  const RunResult truth_bvh = RunMocap("export " + sequence.string() + " --format bvh");
+  EXPECT_EQ(truth_bvh.exit_code, 2);
+  EXPECT_THAT(truth_bvh.output, HasSubstr("holds joint positions only"));
+  const RunResult track_bvh = RunMocap("export " + (dir / "track").string() + " --format bvh");
+  EXPECT_EQ(track_bvh.exit_code, 2);
+  EXPECT_THAT(track_bvh.output, HasSubstr("no frame with a pose"));
+  EXPECT_EQ(RunMocap("export " + (dir / "track").string() + " --format fbx").exit_code, 2);
 
   const RunResult missing = RunMocap("eval " + (dir / "nothing").string() + " --groundtruth " + sequence.string());
   EXPECT_EQ(missing.exit_code, 2);
