@@ -1,5 +1,6 @@
 #include "model/pose_io.h"
 
+#include <cmath>
 #include <vector>
 
 #include "core/config.h"
@@ -72,6 +73,27 @@ void WriteFramePose(const BodyModel& model, const FramePose& frame_pose,
   WriteFileAtomically(path, FramePoseToJson(model, frame_pose));
 }
 
+void ReadBodyShapeKeys(const BodyModel& model, JsonObjectReader* reader, BodyShape* shape) {
+  if (reader->Has("bone_lengths")) {
+    JsonObjectReader lengths = reader->Child("bone_lengths");
+    for (const std::string& name : lengths.Keys()) {
+      const std::optional<int> bone = model.Tree().Find(name);
+      if (!bone) throw InputError(lengths.Where(name) + ": not a bone of model '" + model.Name() + "'");
+      double length = 0;
+      lengths.Read(name, &length);
+      CheckValue(std::isfinite(length) && length >= 0, lengths, name, "a bone length must be >= 0");
+      shape->bone_lengths_m[*bone] = length;
+    }
+  }
+  if (reader->Has("shape")) {
+    std::vector<double> scores;
+    reader->Read("shape", &scores);
+    CheckValue(static_cast<int>(scores.size()) == model.NumShapeComponents(), *reader, "shape",
+               "expected " + std::to_string(model.NumShapeComponents()) + " shape scores");
+    shape->shape = Eigen::Map<const Eigen::VectorXd>(scores.data(), model.NumShapeComponents());
+  }
+}
+
 FramePose ReadFramePose(const BodyModel& model, const std::filesystem::path& path) {
   const nlohmann::json json = ReadJsonFile(path);
   JsonObjectReader reader(json, path.string());
@@ -90,22 +112,7 @@ FramePose ReadFramePose(const BodyModel& model, const std::filesystem::path& pat
     if (!bone) throw InputError(section.Where(name) + ": not a bone of model '" + model.Name() + "'");
     return *bone;
   };
-  if (reader.Has("bone_lengths")) {
-    JsonObjectReader lengths = reader.Child("bone_lengths");
-    for (const std::string& name : lengths.Keys()) {
-      double length = 0;
-      lengths.Read(name, &length);
-      CheckValue(length >= 0, lengths, name, "a bone length must be >= 0");
-      frame_pose.shape.bone_lengths_m[bone_index(lengths, name)] = length;
-    }
-  }
-  if (reader.Has("shape")) {
-    std::vector<double> shape;
-    reader.Read("shape", &shape);
-    CheckValue(static_cast<int>(shape.size()) == model.NumShapeComponents(), reader, "shape",
-               "expected " + std::to_string(model.NumShapeComponents()) + " shape scores");
-    frame_pose.shape.shape = Eigen::Map<const Eigen::VectorXd>(shape.data(), model.NumShapeComponents());
-  }
+  ReadBodyShapeKeys(model, &reader, &frame_pose.shape);
   if (reader.Has("root")) {
     JsonObjectReader root = reader.Child("root");
     if (root.Has("translation")) frame_pose.pose.root_translation_m = ReadVector3(&root, "translation");

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/config.h"
 #include "model/body_model.h"
 #include "model/pose.h"
 
@@ -30,6 +31,11 @@ std::string FramePoseToJson(const BodyModel& model, const FramePose& frame_pose)
 // Writes the frame atomically.
 void WriteFramePose(const BodyModel& model, const FramePose& frame_pose,
                     const std::filesystem::path& path);
+
+// Reads the "bone_lengths" (by bone name) and "shape" keys of a frame or summary object into
+// `shape`; absent keys leave it as it is. Throws InputError naming the file and key for a bone
+// the model does not have, a length that is negative or not finite, or a wrong number of scores.
+void ReadBodyShapeKeys(const BodyModel& model, JsonObjectReader* reader, BodyShape* shape);
 
 // Reads a frame written by WriteFramePose (or the tracker). Bones the file does not name keep
 // the rest rotation and the mean length; a bone name the model does not have, a wrong number of

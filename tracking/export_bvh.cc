@@ -10,20 +10,23 @@ namespace mocap {
 
 Eigen::Matrix3d YUpFromWorld() { return WorldFromYUp().transpose(); }
 
+Eigen::Matrix3d YUpFromModel(const BodyModel& model) {
+  const Eigen::Vector3d& up = model.Data().up_in_model;
+  const Eigen::Vector3d& forward = model.Data().forward_in_model;
+  Eigen::Matrix3d yup_from_model;
+  yup_from_model.row(0) = up.cross(forward).transpose();
+  yup_from_model.row(1) = up.transpose();
+  yup_from_model.row(2) = forward.transpose();
+  return yup_from_model;
+}
+
 BvhMotion BvhOfClip(const BodyModel& model, const PoseClip& clip) {
   clip.shape.CheckFor(model);
   const KinematicTree& tree = model.Tree();
   const int num_bones = model.NumBones();
   std::vector<RigidTransformd> model_from_bone_rest(num_bones);
   RestSkeleton(model, clip.shape.bone_lengths_m.data(), model_from_bone_rest.data());
-  // file_from_model turns the model's rest frame upright in the file: model up to +Y, model
-  // forward to +Z.
-  const Eigen::Vector3d& up = model.Data().up_in_model;
-  const Eigen::Vector3d& forward = model.Data().forward_in_model;
-  Eigen::Matrix3d file_from_model;
-  file_from_model.row(0) = up.cross(forward).transpose();
-  file_from_model.row(1) = up.transpose();
-  file_from_model.row(2) = forward.transpose();
+  const Eigen::Matrix3d file_from_model = YUpFromModel(model);
   const Eigen::Matrix3d file_from_world = YUpFromWorld();
 
   // The hierarchy: joints depth-first so the written file keeps our joint order.

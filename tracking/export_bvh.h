@@ -23,6 +23,10 @@ namespace mocap {
 // The rotation from the project's Z-up world to Y-up file axes (BVH, glTF, TRC).
 Eigen::Matrix3d YUpFromWorld();
 
+// The rotation that stands the model's rest frame upright in Y-up file axes: the model's up to
+// +Y, its forward to +Z (identity for MakeHuman-derived models, which are Y-up facing +Z).
+Eigen::Matrix3d YUpFromModel(const BodyModel& model);
+
 // The clip as a BVH motion: one frame per pose, frame time 1 / fps, lengths in metres.
 // GlobalJointPositions of frame k mapped by YUpFromWorld()ᵀ are the bone heads of pose k.
 BvhMotion BvhOfClip(const BodyModel& model, const PoseClip& clip);

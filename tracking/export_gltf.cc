@@ -79,13 +79,7 @@ std::string GlbOfClip(const BodyModel& model, const PoseClip& clip, GlbStats* st
   // model's up to +Z and forward to −Y, as retargeted clips face), then into glTF's Y-up axes.
   std::vector<RigidTransformd> model_from_bone_rest(num_bones);
   RestSkeleton(model, clip.shape.bone_lengths_m.data(), model_from_bone_rest.data());
-  const Eigen::Vector3d& up = model.Data().up_in_model;
-  const Eigen::Vector3d& forward = model.Data().forward_in_model;
-  Eigen::Matrix3d yup_from_model;
-  yup_from_model.row(0) = up.cross(forward).transpose();
-  yup_from_model.row(1) = up.transpose();
-  yup_from_model.row(2) = forward.transpose();
-  const Eigen::Matrix3d world_from_model_bind = YUpFromWorld().transpose() * yup_from_model;
+  const Eigen::Matrix3d world_from_model_bind = YUpFromWorld().transpose() * YUpFromModel(model);
   const Eigen::Quaterniond world_from_model_bind_rotation(world_from_model_bind);
 
   // Nodes: 0 Armature, 1 Body, then one per bone (node 2 + bone).

@@ -101,24 +101,7 @@ ExportTrack ReadExportTrack(const BodyModel& model, const fs::path& folder) {
     JsonObjectReader reader(summary, summary_path.string());
     reader.Read("fps", &track.fps);
     CheckValue(std::isfinite(track.fps) && track.fps > 0, reader, "fps", "must be a positive number");
-    if (reader.Has("bone_lengths")) {
-      JsonObjectReader lengths = reader.Child("bone_lengths");
-      for (const std::string& name : lengths.Keys()) {
-        const std::optional<int> bone = model.Tree().Find(name);
-        if (!bone) throw InputError(lengths.Where(name) + ": not a bone of model '" + model.Name() + "'");
-        double length = 0;
-        lengths.Read(name, &length);
-        CheckValue(std::isfinite(length) && length >= 0, lengths, name, "a bone length must be >= 0");
-        track.shape.bone_lengths_m[*bone] = length;
-      }
-    }
-    if (reader.Has("shape")) {
-      std::vector<double> shape;
-      reader.Read("shape", &shape);
-      CheckValue(static_cast<int>(shape.size()) == model.NumShapeComponents(), reader, "shape",
-                 "expected " + std::to_string(model.NumShapeComponents()) + " shape scores");
-      track.shape.shape = Eigen::Map<const Eigen::VectorXd>(shape.data(), model.NumShapeComponents());
-    }
+    ReadBodyShapeKeys(model, &reader, &track.shape);
   } else if (track.frames.size() > 1) {
     track.fps = (track.frames.back().frame - track.frames.front().frame) /
                 (track.frames.back().time_s - track.frames.front().time_s);
