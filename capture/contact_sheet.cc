@@ -14,33 +14,52 @@ namespace mocap {
 
 namespace fs = std::filesystem;
 
-std::vector<cv::Mat> ReadColourFrames(const fs::path& sequence, const std::string& camera, const std::vector<int>& frames) {
-  std::vector<cv::Mat> images;
+struct ColourFrameReader::Video {
+  cv::VideoCapture capture;
+  int position = 0;  // the next frame read() gives
+  cv::Mat image;
+};
+
+ColourFrameReader::ColourFrameReader(const fs::path& sequence, const std::string& camera)
+    : sequence_(sequence), camera_(camera) {
   for (const char* extension : {".avi", ".mp4", ".mkv", ".mov"}) {
     const fs::path video = sequence / "videos" / (camera + extension);
     if (!fs::exists(video)) continue;
-    cv::VideoCapture capture(video.string(), cv::CAP_FFMPEG);
-    if (!capture.isOpened()) throw InputError(video.string() + ": cannot open the video");
-    int position = 0;
-    cv::Mat image;
-    for (int frame : frames) {
-      while (position <= frame) {
-        if (!capture.read(image)) {
-          throw InputError(video.string() + ": cannot decode frame " + std::to_string(position));
-        }
-        ++position;
-      }
-      images.push_back(image.clone());
+    video_ = video;
+    video_state_ = std::make_unique<Video>();
+    video_state_->capture.open(video.string(), cv::CAP_FFMPEG);
+    if (!video_state_->capture.isOpened()) throw InputError(video.string() + ": cannot open the video");
+    return;
+  }
+}
+
+ColourFrameReader::~ColourFrameReader() = default;
+
+cv::Mat ColourFrameReader::Read(int frame) {
+  if (video_state_) {
+    if (frame < video_state_->position - 1) {
+      throw std::invalid_argument("ColourFrameReader: frame " + std::to_string(frame) + " after frame " +
+                                  std::to_string(video_state_->position - 1));
     }
-    return images;
+    while (video_state_->position <= frame) {
+      if (!video_state_->capture.read(video_state_->image)) {
+        throw InputError(video_.string() + ": cannot decode frame " + std::to_string(video_state_->position));
+      }
+      ++video_state_->position;
+    }
+    return video_state_->image.clone();
   }
-  for (int frame : frames) {
-    fs::path path = sequence / "images" / camera / FrameFileName(frame, "png");
-    if (!fs::exists(path)) path.replace_extension(".jpg");
-    const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
-    if (image.empty()) throw InputError(path.string() + ": missing or unreadable (and no video for " + camera + ")");
-    images.push_back(image);
-  }
+  fs::path path = sequence_ / "images" / camera_ / FrameFileName(frame, "png");
+  if (!fs::exists(path)) path.replace_extension(".jpg");
+  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
+  if (image.empty()) throw InputError(path.string() + ": missing or unreadable (and no video for " + camera_ + ")");
+  return image;
+}
+
+std::vector<cv::Mat> ReadColourFrames(const fs::path& sequence, const std::string& camera, const std::vector<int>& frames) {
+  ColourFrameReader reader(sequence, camera);
+  std::vector<cv::Mat> images;
+  for (int frame : frames) images.push_back(reader.Read(frame));
   return images;
 }
 

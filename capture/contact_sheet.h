@@ -3,12 +3,35 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
 namespace mocap {
+
+// Reads one camera's colour frames in increasing frame order, from videos/<camera>.* (decoding
+// forward, never seeking back) or images/<camera>/<frame>.<png|jpg>, holding one frame at a time.
+class ColourFrameReader {
+ public:
+  // Throws InputError naming the video when it exists but cannot be opened.
+  ColourFrameReader(const std::filesystem::path& sequence, const std::string& camera);
+  ~ColourFrameReader();
+  ColourFrameReader(const ColourFrameReader&) = delete;
+  ColourFrameReader& operator=(const ColourFrameReader&) = delete;
+
+  // Frame `frame` (not before the previous one read). Throws InputError naming the file when
+  // neither a video nor an image exists or the frame cannot be decoded.
+  cv::Mat Read(int frame);
+
+ private:
+  std::filesystem::path sequence_;
+  std::string camera_;
+  std::filesystem::path video_;
+  struct Video;
+  std::unique_ptr<Video> video_state_;
+};
 
 // Reads the colour frames `frames` of `camera` from videos/<camera>.* or images/<camera>/.
 // Throws InputError naming the file when neither exists or a frame cannot be decoded.

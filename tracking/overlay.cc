@@ -133,12 +133,11 @@ class AtomicVideo {
   cv::VideoWriter writer_;
 };
 
-// The region of `camera`'s image (width x height) that the bodies cover over all frames, grown
-// by a margin and to a 3:4 (width:height) aspect, inside the image; the whole image when no
-// body is in front of the camera.
-cv::Rect BodyRegion(const Camera& camera, const std::vector<Mesh>& meshes, cv::Size image_size) {
+// The extent of a body's projection in one camera's image, grown over frames.
+struct ImageExtent {
   double low_x = std::numeric_limits<double>::infinity(), low_y = low_x, high_x = -low_x, high_y = -low_x;
-  for (const Mesh& mesh : meshes) {
+
+  void Add(const Camera& camera, const Mesh& mesh) {
     for (Eigen::Index v = 0; v < mesh.vertices.cols(); v += 7) {
       const Eigen::Vector3d vertex_in_world = mesh.vertices.col(v);
       if ((camera.cam_from_world * vertex_in_world).z() < 0.05) continue;
@@ -149,17 +148,22 @@ cv::Rect BodyRegion(const Camera& camera, const std::vector<Mesh>& meshes, cv::S
       high_y = std::max(high_y, point_in_image.y());
     }
   }
-  if (!(high_x > low_x && high_y > low_y)) return cv::Rect(cv::Point(0, 0), image_size);
-  double height = 1.25 * (high_y - low_y), width = 1.25 * (high_x - low_x);
-  height = std::max(height, width * 4.0 / 3.0);
-  width = height * 3.0 / 4.0;
-  width = std::min(width, static_cast<double>(image_size.width));
-  height = std::min(height, static_cast<double>(image_size.height));
-  const double left = std::clamp(0.5 * (low_x + high_x) - 0.5 * width, 0.0, image_size.width - width);
-  const double top = std::clamp(0.5 * (low_y + high_y) - 0.5 * height, 0.0, image_size.height - height);
-  return cv::Rect(static_cast<int>(left), static_cast<int>(top), static_cast<int>(width), static_cast<int>(height)) &
-         cv::Rect(cv::Point(0, 0), image_size);
-}
+
+  // The extent grown by a margin and to a 3:4 (width:height) aspect, inside an image of
+  // `image_size`; the whole image when nothing was added.
+  cv::Rect Region(cv::Size image_size) const {
+    if (!(high_x > low_x && high_y > low_y)) return cv::Rect(cv::Point(0, 0), image_size);
+    double height = 1.25 * (high_y - low_y), width = 1.25 * (high_x - low_x);
+    height = std::max(height, width * 4.0 / 3.0);
+    width = height * 3.0 / 4.0;
+    width = std::min(width, static_cast<double>(image_size.width));
+    height = std::min(height, static_cast<double>(image_size.height));
+    const double left = std::clamp(0.5 * (low_x + high_x) - 0.5 * width, 0.0, image_size.width - width);
+    const double top = std::clamp(0.5 * (low_y + high_y) - 0.5 * height, 0.0, image_size.height - height);
+    return cv::Rect(static_cast<int>(left), static_cast<int>(top), static_cast<int>(width), static_cast<int>(height)) &
+           cv::Rect(cv::Point(0, 0), image_size);
+  }
+};
 
 }  // namespace
 
@@ -182,89 +186,107 @@ OverlayStats WriteOverlayVideos(const BodyModel& model, const ExportTrack& track
     for (const GroundTruthFrame& frame : ReadGroundTruth(sequence).frames) truth_contacts[frame.frame] = frame.contacts;
   }
 
-  // The body of every frame, posed once for all cameras.
-  std::vector<int> frames;
-  std::vector<Mesh> meshes(track.frames.size());
-  std::vector<Eigen::Matrix3Xd> joints(track.frames.size());
+  // The body of a frame, posed into `mesh` and `joints`.
   BodyState<double> state(model);
-  for (size_t i = 0; i < track.frames.size(); ++i) {
-    const ExportFrame& frame = track.frames[i];
-    frames.push_back(frame.frame);
-    if (!frame.has_pose) continue;
+  Mesh mesh;
+  mesh.faces = model.Data().faces;
+  Eigen::Matrix3Xd joints;
+  auto pose_body = [&](const ExportFrame& frame) {
     SetShape(model, frame.shape, &state);
     SetPose(model, frame.pose, &state);
-    meshes[i].vertices = state.Positions();
-    meshes[i].faces = model.Data().faces;
-    joints[i] = JointPositions(model, frame.shape, frame.pose);
-  }
-
-  // Per camera: read its frames once, draw, write its video, keep a small copy for the mosaic.
-  OverlayStats stats;
-  stats.frames = static_cast<int>(frames.size());
-  stats.cameras = static_cast<int>(calibration.cameras.size());
-  std::vector<std::vector<cv::Mat>> tiles(frames.size());
-  std::vector<std::string> contact_legends(frames.size());
-  Progress progress("overlay", "views", static_cast<int>(calibration.cameras.size()));
+    mesh.vertices = state.Positions();
+    joints = JointPositions(model, frame.shape, frame.pose);
+  };
+  const int num_cameras = static_cast<int>(calibration.cameras.size());
+  std::vector<cv::Size> image_sizes;
   for (const Camera& camera : calibration.cameras) {
-    const std::vector<cv::Mat> images = ReadColourFrames(sequence, camera.name, frames);
-    const fs::path path = out_folder / (camera.name + ".avi");
-    AtomicVideo video(path, info.fps, images.front().size());
-    const cv::Rect region =
-        options.crop_mosaic ? BodyRegion(camera, meshes, images.front().size()) : cv::Rect(cv::Point(0, 0), images.front().size());
-    const double tile_scale = static_cast<double>(options.mosaic_tile_height_px) / region.height;
-    for (size_t i = 0; i < frames.size(); ++i) {
-      OverlayBody body;
-      if (track.frames[i].has_pose) {
-        body.mesh = &meshes[i];
-        body.joints_m = &joints[i];
-      }
-      if (track_contacts) {
-        body.contacts = track.frames[i].contacts;
-        body.contact_source = "track";
-      } else if (truth_contacts.count(frames[i]) > 0) {
-        body.contacts = truth_contacts[frames[i]];
-        body.contact_source = "ground truth";
-      }
-      contact_legends[i] = ContactLegend(body);
-      const cv::Mat overlay = DrawOverlay(model, camera, images[i], body, options, 1.0 / tile_scale);
-      video.Write(overlay);
-      cv::Mat tile;
-      cv::resize(overlay(region), tile, cv::Size(), tile_scale, tile_scale, tile_scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
-      tiles[i].push_back(tile);
-    }
-    video.Finish();
-    stats.videos.push_back(path);
-    progress.Advance(1);
+    image_sizes.emplace_back(camera.intrinsics.width_px, camera.intrinsics.height_px);
   }
-  progress.Finish();
 
-  // The mosaic of all views.
+  // First pass: where each camera sees the body over the whole track (the mosaic's crop).
+  std::vector<cv::Rect> regions;
+  std::vector<ImageExtent> extents(num_cameras);
+  if (options.crop_mosaic) {
+    for (const ExportFrame& frame : track.frames) {
+      if (!frame.has_pose) continue;
+      pose_body(frame);
+      for (int c = 0; c < num_cameras; ++c) extents[c].Add(calibration.cameras[c], mesh);
+    }
+  }
+  for (int c = 0; c < num_cameras; ++c) {
+    regions.push_back(options.crop_mosaic ? extents[c].Region(image_sizes[c]) : cv::Rect(cv::Point(0, 0), image_sizes[c]));
+  }
+
+  // Second pass, frame by frame (one frame per camera in memory): draw every view, write it to
+  // its camera's video and as a tile of the mosaic.
+  std::vector<std::unique_ptr<ColourFrameReader>> readers;
+  std::vector<std::unique_ptr<AtomicVideo>> videos;
   std::vector<std::string> labels;
-  for (const Camera& camera : calibration.cameras) labels.push_back(camera.name);
+  for (int c = 0; c < num_cameras; ++c) {
+    const Camera& camera = calibration.cameras[c];
+    readers.push_back(std::make_unique<ColourFrameReader>(sequence, camera.name));
+    videos.push_back(std::make_unique<AtomicVideo>(out_folder / (camera.name + ".avi"), info.fps, image_sizes[c]));
+    labels.push_back(camera.name);
+  }
   const int columns = options.mosaic_columns > 0
                           ? options.mosaic_columns
-                          : static_cast<int>(std::ceil(std::sqrt(static_cast<double>(calibration.cameras.size()) * 1.5)));
+                          : static_cast<int>(std::ceil(std::sqrt(static_cast<double>(num_cameras) * 1.5)));
   const std::set<int> png_set(png_frames.begin(), png_frames.end());
   std::unique_ptr<AtomicVideo> mosaic_video;
   const fs::path mosaic_path = out_folder / "mosaic.avi";
-  for (size_t i = 0; i < frames.size(); ++i) {
-    // Views of different sizes are brought to the first one's size for the grid.
-    for (cv::Mat& tile : tiles[i]) {
-      if (tile.size() != tiles[i].front().size()) cv::resize(tile, tile, tiles[i].front().size());
+  OverlayStats stats;
+  stats.frames = static_cast<int>(track.frames.size());
+  stats.cameras = num_cameras;
+  Progress progress("overlay", "frames", stats.frames);
+  for (const ExportFrame& frame : track.frames) {
+    OverlayBody body;
+    if (frame.has_pose) {
+      pose_body(frame);
+      body.mesh = &mesh;
+      body.joints_m = &joints;
+    }
+    if (track_contacts) {
+      body.contacts = frame.contacts;
+      body.contact_source = "track";
+    } else if (truth_contacts.count(frame.frame) > 0) {
+      body.contacts = truth_contacts[frame.frame];
+      body.contact_source = "ground truth";
+    }
+    std::vector<cv::Mat> tiles;
+    for (int c = 0; c < num_cameras; ++c) {
+      const cv::Mat image = readers[c]->Read(frame.frame);
+      if (image.size() != image_sizes[c]) {
+        throw InputError(sequence.string() + ": camera " + labels[c] + " frame " + std::to_string(frame.frame) + " is " +
+                         std::to_string(image.cols) + "x" + std::to_string(image.rows) + ", the calibration says " +
+                         std::to_string(image_sizes[c].width) + "x" + std::to_string(image_sizes[c].height));
+      }
+      const double tile_scale = static_cast<double>(options.mosaic_tile_height_px) / regions[c].height;
+      const cv::Mat overlay = DrawOverlay(model, calibration.cameras[c], image, body, options, 1.0 / tile_scale);
+      videos[c]->Write(overlay);
+      cv::Mat tile;
+      cv::resize(overlay(regions[c]), tile, cv::Size(), tile_scale, tile_scale, tile_scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+      // Views of different sizes are brought to the first one's size for the grid.
+      if (!tiles.empty() && tile.size() != tiles.front().size()) cv::resize(tile, tile, tiles.front().size());
+      tiles.push_back(tile);
     }
     std::vector<std::string> frame_labels = labels;
-    frame_labels[0] += "  frame " + std::to_string(frames[i]) + "  " + track.frames[i].status;
-    if (frame_labels.size() > 1) frame_labels[1] += "  " + contact_legends[i];
-    const cv::Mat mosaic = TileImages(tiles[i], columns, frame_labels);
+    frame_labels[0] += "  frame " + std::to_string(frame.frame) + "  " + frame.status;
+    if (frame_labels.size() > 1) frame_labels[1] += "  " + ContactLegend(body);
+    const cv::Mat mosaic = TileImages(tiles, columns, frame_labels);
     if (!mosaic_video) mosaic_video = std::make_unique<AtomicVideo>(mosaic_path, info.fps, mosaic.size());
     mosaic_video->Write(mosaic);
-    if (png_set.count(frames[i]) > 0) WritePng(mosaic, out_folder / ("mosaic_" + FrameFileName(frames[i], "png")));
-    tiles[i].clear();
+    if (png_set.count(frame.frame) > 0) WritePng(mosaic, out_folder / ("mosaic_" + FrameFileName(frame.frame, "png")));
+    progress.Advance(1);
   }
-  mosaic_video->Finish();
+  progress.Finish();
+  for (int c = 0; c < num_cameras; ++c) {
+    videos[c]->Finish();
+    stats.videos.push_back(out_folder / (labels[c] + ".avi"));
+  }
+  if (mosaic_video) mosaic_video->Finish();
   stats.videos.push_back(mosaic_path);
   for (int frame : png_frames) {
-    if (std::find(frames.begin(), frames.end(), frame) == frames.end()) {
+    if (std::none_of(track.frames.begin(), track.frames.end(), [&](const ExportFrame& f) { return f.frame == frame; })) {
       spdlog::warn("overlay: --png frame {} is not in the track; no picture written", frame);
     }
   }

@@ -2,7 +2,7 @@
 // with the fitted mesh (see-through, or its outline only), the skeleton (bone heads joined to
 // their parents) and contacts (a ring at each foot in contact) drawn over them, and a mosaic of
 // all views. Videos are MJPG .avi files, each written under a temporary name and renamed when
-// complete.
+// complete. Frames are streamed: memory holds one frame per camera, whatever the length.
 #pragma once
 
 #include <filesystem>
