@@ -5,6 +5,7 @@ add_executable(mocap
   calibrate_commands.cc
   commands.cc
   corpus_commands.cc
+  export_commands.cc
   learn_commands.cc
   main.cc
   makehuman_commands.cc

@@ -14,18 +14,30 @@ namespace mocap {
 
 namespace fs = std::filesystem;
 
-std::vector<cv::Mat> ReadColourFrames(const fs::path& sequence, const std::string& camera, const std::vector<int>& frames) {
-  std::unique_ptr<FrameSource> source = std::move(OpenSequenceSources(sequence, {camera}, 30).front());
-  std::vector<cv::Mat> images;
-  Frame frame = source->Read();
-  for (int wanted : frames) {
-    while (frame.status != FrameStatus::kEnd && frame.index < wanted) frame = source->Read();
-    if (frame.status != FrameStatus::kOk || frame.index != wanted) {
-      throw InputError(sequence.string() + ": camera " + camera + " has no decodable frame " + std::to_string(wanted) +
-                       (frame.reason.empty() ? "" : " (" + frame.reason + ")"));
-    }
-    images.push_back(frame.image.clone());
+ColourFrameReader::ColourFrameReader(const fs::path& sequence, const std::string& camera)
+    : camera_(camera), source_(std::move(OpenSequenceSources(sequence, {camera}, 30).front())) {
+  frame_ = source_->Read();
+}
+
+ColourFrameReader::~ColourFrameReader() = default;
+
+cv::Mat ColourFrameReader::Read(int frame) {
+  if (frame < frame_.index) {
+    throw std::invalid_argument("ColourFrameReader: frame " + std::to_string(frame) + " after frame " +
+                                std::to_string(frame_.index));
   }
+  while (frame_.status != FrameStatus::kEnd && frame_.index < frame) frame_ = source_->Read();
+  if (frame_.status != FrameStatus::kOk || frame_.index != frame) {
+    throw InputError(source_->Name() + ": camera " + camera_ + " has no decodable frame " + std::to_string(frame) +
+                     (frame_.reason.empty() ? "" : " (" + frame_.reason + ")"));
+  }
+  return frame_.image.clone();
+}
+
+std::vector<cv::Mat> ReadColourFrames(const fs::path& sequence, const std::string& camera, const std::vector<int>& frames) {
+  ColourFrameReader reader(sequence, camera);
+  std::vector<cv::Mat> images;
+  for (int frame : frames) images.push_back(reader.Read(frame));
   return images;
 }
 
