@@ -486,12 +486,14 @@ Calibration ImportQualisys(const fs::path& path, const QualisysImportOptions& op
     CheckCamera(cameras.back(), path);
   }
   if (cameras.empty()) throw InputError(path.string() + ": no video cameras in <cameras>");
-  std::stable_sort(cameras.begin(), cameras.end(), [](const Camera& a, const Camera& b) {
-    return NaturalLess(a.name, b.name);
-  });
-
+  // Sorted through their indices: std::stable_sort's scratch buffer is not aligned for the
+  // Eigen members of Camera (it crashed under -march=native).
+  std::vector<int> order(cameras.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return NaturalLess(cameras[a].name, cameras[b].name); });
   Calibration calibration;
-  calibration.cameras = std::move(cameras);
+  for (int i : order) calibration.cameras.push_back(cameras[i]);
   return calibration;
 }
 
