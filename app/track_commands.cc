@@ -23,6 +23,7 @@ CommandRunner DefineTrack(CLI::App* command) {
     int first = 0;
     int frames = 0;
     std::string overlay;
+    std::string masks;
   };
   auto options = std::make_shared<Options>();
   command->add_option("SEQ", options->sequence, "Sequence folder (calibration.toml, masks/<camera>/)")->required();
@@ -32,13 +33,15 @@ CommandRunner DefineTrack(CLI::App* command) {
   command->add_option("--rig", options->rig, "Joint limits (default: configs/rigs/cmu_mb.json)");
   command->add_option("--first", options->first, "First frame")->capture_default_str();
   command->add_option("--frames", options->frames, "Number of frames (0: all)")->capture_default_str();
+  command->add_option("--masks", options->masks, "Masks folder <masks>/<camera>/<frame>.png (default: SEQ/masks)");
   command->add_option("--overlay", options->overlay, "Write a PNG per frame: silhouettes with the fitted model's outline");
   command->footer(
-      "Fits the body model to every frame's silhouettes (precomputed masks/ for now), finding the\n"
+      "Fits the body model to every frame's silhouettes (masks/, or those of mocap silhouettes), finding the\n"
       "person on the first frame without an initial pose, and writes one JSON per frame as it goes.\n"
-      "Not yet: silhouettes from video, bone-length and shape estimation (the model's mean body is\n"
-      "used), live cameras, the physics prior.\n"
-      "Example: mocap track out/walk_ring6 --out out/walk_ring6_track");
+      "Not yet: bone-length and shape estimation (the model's mean body is scaled as a whole), live\n"
+      "cameras, the physics prior.\n"
+      "Example: mocap track out/walk_ring6 --out out/walk_ring6_track\n"
+      "         mocap track data/pose2sim/balancing --masks out/balancing_masks --out out/balancing_track");
   return [options]() {
     if (options->first < 0 || options->frames < 0) throw InputError("--first and --frames must not be negative");
     const BodyModel model = LoadModel(options->model);
@@ -47,7 +50,8 @@ CommandRunner DefineTrack(CLI::App* command) {
     const fs::path rig_path = options->rig.empty() ? fs::path(ConfigDir()) / "rigs" / "cmu_mb.json" : fs::path(options->rig);
     const Rig rig(model, ReadRigConfig(rig_path));
     const SequenceTrackStats stats =
-        TrackSequence(options->sequence, options->out, model, rig, tracker_options, options->first, options->frames, options->overlay);
+        TrackSequence(options->sequence, options->out, model, rig, tracker_options, options->first, options->frames, options->overlay,
+                      options->masks);
     std::printf("%s: %d frames tracked of %d (%d lost, %d without silhouette) in %.1f s\n", options->out.c_str(),
                 stats.tracked, stats.frames, stats.lost, stats.without_silhouette, stats.seconds);
     std::printf("  per frame: masks and distance transforms %.1f ms, solve %.1f ms, IoU check %.1f ms, write %.1f ms\n",

@@ -24,12 +24,14 @@ cv::Mat TileImages(const std::vector<cv::Mat>& tiles, int columns, const std::ve
   const int rows = (static_cast<int>(tiles.size()) + columns - 1) / columns;
   cv::Mat sheet(rows * size.height, columns * size.width, CV_8UC3, cv::Scalar(40, 40, 40));
   for (size_t i = 0; i < tiles.size(); ++i) {
-    if (tiles[i].size() != size || tiles[i].type() != CV_8UC3) {
-      throw std::invalid_argument("TileImages: tiles differ in size or type");
-    }
+    if (tiles[i].type() != CV_8UC3) throw std::invalid_argument("TileImages: tiles must be CV_8UC3");
     const cv::Rect cell(static_cast<int>(i % columns) * size.width, static_cast<int>(i / columns) * size.height,
                         size.width, size.height);
-    tiles[i].copyTo(sheet(cell));
+    if (tiles[i].size() == size) {
+      tiles[i].copyTo(sheet(cell));
+    } else {
+      cv::resize(tiles[i], sheet(cell), size, 0, 0, cv::INTER_AREA);
+    }
     if (i < labels.size() && !labels[i].empty()) {
       cv::putText(sheet, labels[i], cell.tl() + cv::Point(6, 18), cv::FONT_HERSHEY_SIMPLEX, 0.45,
                   cv::Scalar(255, 255, 255), 1, cv::LINE_AA);

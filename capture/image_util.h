@@ -12,7 +12,7 @@ namespace mocap {
 // Encodes `image` as PNG and writes it atomically; throws InputError on failure.
 void WritePng(const cv::Mat& image, const std::filesystem::path& path);
 
-// Tiles equally sized CV_8UC3 images in rows of `columns`, each with its label drawn at the
+// Tiles CV_8UC3 images in rows of `columns` (each scaled to the first one's size), each with its label drawn at the
 // top-left (labels may be empty or shorter than the images).
 cv::Mat TileImages(const std::vector<cv::Mat>& tiles, int columns, const std::vector<std::string>& labels);
 

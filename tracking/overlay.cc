@@ -13,6 +13,7 @@
 #include "capture/mesh_render.h"
 #include "capture/sequence.h"
 #include "capture/sequence_render.h"
+#include "capture/calibration_check.h"
 #include "core/calibration.h"
 #include "core/error.h"
 #include "core/log.h"
@@ -120,9 +121,19 @@ class AtomicVideo {
     writer_.open(temporary_.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps, size);
     if (!writer_.isOpened()) throw InputError(temporary_.string() + ": cannot open a video for writing");
   }
+  AtomicVideo(const AtomicVideo&) = delete;
+  AtomicVideo& operator=(const AtomicVideo&) = delete;
+  // An unfinished video (the run failed) leaves nothing behind.
+  ~AtomicVideo() {
+    if (finished_) return;
+    writer_.release();
+    std::error_code ignored;
+    fs::remove(temporary_, ignored);
+  }
   void Write(const cv::Mat& image) { writer_.write(image); }
   void Finish() {
     writer_.release();
+    finished_ = true;
     std::error_code error;
     fs::rename(temporary_, path_, error);
     if (error) throw InputError(path_.string() + ": cannot rename the finished video: " + error.message());
@@ -131,6 +142,7 @@ class AtomicVideo {
  private:
   fs::path path_, temporary_;
   cv::VideoWriter writer_;
+  bool finished_ = false;
 };
 
 // The extent of a body's projection in one camera's image, grown over frames.
@@ -172,9 +184,8 @@ OverlayStats WriteOverlayVideos(const BodyModel& model, const ExportTrack& track
                                 const std::vector<int>& png_frames) {
   if (!options.Check()) throw InputError("overlay: invalid options (see above)");
   const auto start = std::chrono::steady_clock::now();
-  const fs::path calibration_path = sequence / "calibration.toml";
-  if (!fs::exists(calibration_path)) throw InputError(sequence.string() + ": no calibration.toml");
-  const Calibration calibration = ReadCalibrationToml(calibration_path);
+  // The cameras with frames, their sizes made to agree with the videos.
+  const Calibration calibration = OpenSequenceCameras(sequence).calibration;
   const SequenceInfo info = ReadSequenceInfo(sequence);
   fs::create_directories(out_folder);
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -11,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "capture/calibration_check.h"
 #include "capture/camera_rig.h"
 #include "capture/image_util.h"
 #include "capture/mask_noise.h"
@@ -215,40 +217,52 @@ TrackedFrame Tracker::Track(int frame, const std::vector<SilhouetteView>& views)
 
 SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, const BodyModel& model, const Rig& rig,
                                  const TrackerOptions& options, int first_frame, int max_frames,
-                                 const fs::path& overlay_folder) {
+                                 const fs::path& overlay_folder, const fs::path& masks_dir) {
   if (!options.Check()) throw InputError("track: invalid tracker options (see above)");
+  const fs::path masks = masks_dir.empty() ? sequence / "masks" : masks_dir;
   const auto start = std::chrono::steady_clock::now();
   const fs::path calibration_path = sequence / "calibration.toml";
   if (!fs::exists(calibration_path)) throw InputError(sequence.string() + ": no calibration.toml");
-  const Calibration full = ReadCalibrationToml(calibration_path);
+  const Calibration calibrated = ReadCalibrationToml(calibration_path);
   const SequenceInfo info = ReadSequenceInfo(sequence);
-  const Calibration working = ScaleCalibration(full, options.working_scale);
 
   // The cameras with masks.
   std::vector<int> cameras;
-  for (size_t c = 0; c < full.cameras.size(); ++c) {
-    if (fs::is_directory(sequence / "masks" / full.cameras[c].name)) {
+  std::map<std::string, ImageSize> mask_sizes;
+  for (size_t c = 0; c < calibrated.cameras.size(); ++c) {
+    const std::string& name = calibrated.cameras[c].name;
+    if (fs::is_directory(masks / name)) {
       cameras.push_back(static_cast<int>(c));
+      for (const fs::directory_entry& entry : fs::directory_iterator(masks / name)) {
+        if (entry.path().extension() != ".png") continue;
+        const cv::Mat first = cv::imread(entry.path().string(), cv::IMREAD_GRAYSCALE);
+        if (!first.empty()) mask_sizes[name] = ImageSize{first.cols, first.rows};
+        break;
+      }
     } else {
-      spdlog::warn("{}: camera {} has no masks/{}/ folder; it is left out", sequence.string(), full.cameras[c].name,
-                   full.cameras[c].name);
+      spdlog::warn("{}: camera {} has no {}/ folder; it is left out", sequence.string(), name, (masks / name).string());
     }
   }
-  if (fs::is_directory(sequence / "masks")) {
-    for (const fs::directory_entry& entry : fs::directory_iterator(sequence / "masks")) {
-      if (full.Find(entry.path().filename().string()) == nullptr) {
-        spdlog::warn("{}: masks/{} matches no camera of the calibration; it is left out", sequence.string(),
-                     entry.path().filename().string());
+  if (fs::is_directory(masks)) {
+    for (const fs::directory_entry& entry : fs::directory_iterator(masks)) {
+      if (entry.is_directory() && calibrated.Find(entry.path().filename().string()) == nullptr) {
+        spdlog::warn("{}: {} matches no camera of the calibration; it is left out", sequence.string(),
+                     entry.path().string());
       }
     }
   }
   if (cameras.empty()) {
-    throw InputError(sequence.string() + ": no masks/<camera>/ folder for any calibrated camera (silhouette "
-                     "extraction from video is not implemented yet: the tracker needs precomputed masks)");
+    throw InputError(sequence.string() + ": no " + masks.string() +
+                     "/<camera>/ folder for any calibrated camera (mocap silhouettes makes them from video)");
   }
+  // Masks made from slightly smaller videos: the calibration resampled to them.
+  const std::vector<ImageSizeMismatch> mismatches = CheckImageSizes(calibrated, mask_sizes);
+  for (const ImageSizeMismatch& mismatch : mismatches) spdlog::warn("{}", mismatch.explanation);
+  const Calibration full = ApplyImageSizeDecisions(calibrated, mismatches);
+  const Calibration working = ScaleCalibration(full, options.working_scale);
   int num_frames = info.num_frames;
   if (num_frames == 0) {
-    for (const fs::directory_entry& entry : fs::directory_iterator(sequence / "masks" / full.cameras[cameras[0]].name)) {
+    for (const fs::directory_entry& entry : fs::directory_iterator(masks / full.cameras[cameras[0]].name)) {
       if (entry.path().extension() == ".png") num_frames = std::max(num_frames, std::stoi(entry.path().stem().string()) + 1);
     }
   }
@@ -266,7 +280,7 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
     std::vector<std::string> problems(cameras.size());
     ParallelFor(static_cast<int>(cameras.size()), options.threads, [&](int i) {
       const Camera& camera = full.cameras[cameras[i]];
-      const fs::path path = MaskPath(sequence, camera.name, frame);
+      const fs::path path = MaskFile(masks, camera.name, frame);
       cv::Mat mask = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
       if (mask.empty()) {
         problems[i] = path.string() + ": missing or unreadable";

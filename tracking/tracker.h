@@ -87,12 +87,16 @@ struct SequenceTrackStats {
   double seconds = 0;
 };
 
-// Tracks a sequence folder's masks (masks/<camera>/<frame>.png; silhouette extraction from video
-// is not implemented yet) into `out`: poses/<frame>.json written atomically as each frame is done,
-// then summary.json. With `overlay_folder`, a PNG per frame shows every view's silhouette (grey)
-// with the fitted model's outline (red). Throws InputError naming the folder when it has no calibration or masks.
+// Tracks a sequence folder's masks (<masks_dir>/<camera>/<frame>.png, by default the
+// sequence's masks/; `mocap silhouettes` makes them from video) into `out`: poses/<frame>.json
+// written atomically as each frame is done, then summary.json. A camera whose masks are slightly
+// smaller than its calibrated image (or uniformly scaled) is resampled to them
+// (capture/calibration_check.h). With `overlay_folder`, a PNG per frame shows every view's
+// silhouette (grey) with the fitted model's outline (red). Throws InputError naming the folder
+// when it has no calibration or masks.
 SequenceTrackStats TrackSequence(const std::filesystem::path& sequence, const std::filesystem::path& out,
                                  const BodyModel& model, const Rig& rig, const TrackerOptions& options,
-                                 int first_frame, int max_frames, const std::filesystem::path& overlay_folder = {});
+                                 int first_frame, int max_frames, const std::filesystem::path& overlay_folder = {},
+                                 const std::filesystem::path& masks_dir = {});
 
 }  // namespace mocap

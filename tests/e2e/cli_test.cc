@@ -226,7 +226,7 @@ TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
                 dir / "seq" / "calibration.toml");
   const RunResult no_masks = RunMocap("track " + (dir / "seq").string() + " --out " + (dir / "t").string());
   EXPECT_EQ(no_masks.exit_code, 2);
-  EXPECT_THAT(no_masks.output, HasSubstr("no masks/<camera>/ folder"));
+  EXPECT_THAT(no_masks.output, HasSubstr("masks/<camera>/ folder for any calibrated camera"));
   WriteFileAtomically(dir / "tracker.json", R"({"model_point": 100})");
   const RunResult bad_config = RunMocap("track " + (dir / "seq").string() + " --out " + (dir / "t").string() +
                                         " --config " + (dir / "tracker.json").string());
