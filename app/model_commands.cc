@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/log.h"
+#include "core/progress.h"
 #include "model/body_state.h"
 #include "model/mesh_io.h"
 #include "model/model_io.h"
@@ -26,10 +27,6 @@ Mesh PosedMesh(const BodyModel& model, const BodyShape& shape, const Pose& pose)
   SetShape(model, shape, &state);
   SetPose(model, pose, &state);
   return Mesh{state.Positions(), model.Data().faces};
-}
-
-double MillisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
 
 }  // namespace

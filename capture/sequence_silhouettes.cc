@@ -21,6 +21,7 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/progress.h"
 
 namespace mocap {
 
@@ -29,10 +30,6 @@ namespace fs = std::filesystem;
 namespace {
 
 using SteadyTime = std::chrono::steady_clock::time_point;
-
-double MillisecondsSince(SteadyTime start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
 
 double Median(std::vector<double> values) {
   if (values.empty()) return 0;

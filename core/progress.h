@@ -11,6 +11,11 @@
 
 namespace mocap {
 
+// Milliseconds of the steady clock since `start`: the stage timings commands print.
+inline double MillisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
 struct ProgressOptions {
   // Seconds between log lines when the output is not a terminal.
   double log_interval_s = 5.0;

@@ -33,10 +33,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-double MillisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
-
 std::vector<const SilhouetteView*> Usable(const std::vector<SilhouetteView>& views) {
   std::vector<const SilhouetteView*> usable;
   for (const SilhouetteView& view : views) {
