@@ -80,7 +80,7 @@ CommandRunner DefineSilhouettes(CLI::App* command) {
       std::printf("\n");
     }
     if (!reference.empty()) std::printf("  mean IoU against %s: %.4f\n", reference.string().c_str(), stats.mean_iou);
-    std::printf("  per frame (medians): decoding %.1f ms, silhouettes and distance transforms %.1f ms (all cameras); "
+    std::printf("  per frame (medians): decoding %.1f ms, silhouettes %.1f ms (all cameras); "
                 "background models %.1f s; total %.1f s\n",
                 stats.read_ms_per_frame, stats.silhouette_ms_per_frame, stats.background_seconds, stats.total_seconds);
     // The contact sheet: first, middle and last frame of every camera with the mask outline.

@@ -12,6 +12,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "capture/camera_rig.h"
+#include "capture/sequence.h"
 #include "core/error.h"
 
 namespace mocap {
@@ -32,12 +33,6 @@ std::string LooseName(const std::string& name) {
     loose += static_cast<char>(std::tolower(static_cast<unsigned char>(character)));
   }
   return loose;
-}
-
-bool IsVideoExtension(std::string extension) {
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return extension == ".mp4" || extension == ".avi" || extension == ".mkv" || extension == ".mov";
 }
 
 // The videos and image folders of a sequence, by name, sorted by name.

@@ -311,21 +311,4 @@ std::vector<std::unique_ptr<FrameSource>> OpenSequenceSources(const fs::path& se
   return sources;
 }
 
-std::vector<std::string> SequenceCameraNames(const fs::path& sequence) {
-  std::vector<std::string> names;
-  if (fs::is_directory(sequence / "videos")) {
-    for (const fs::directory_entry& entry : fs::directory_iterator(sequence / "videos")) {
-      if (IsVideoExtension(entry.path().extension().string())) names.push_back(entry.path().stem().string());
-    }
-  }
-  if (fs::is_directory(sequence / "images")) {
-    for (const fs::directory_entry& entry : fs::directory_iterator(sequence / "images")) {
-      if (entry.is_directory()) names.push_back(entry.path().filename().string());
-    }
-  }
-  std::sort(names.begin(), names.end());
-  names.erase(std::unique(names.begin(), names.end()), names.end());
-  return names;
-}
-
 }  // namespace mocap

@@ -89,7 +89,4 @@ std::vector<std::unique_ptr<FrameSource>> OpenSequenceSources(const std::filesys
                                                               const std::vector<std::string>& cameras,
                                                               double fps);
 
-// The camera names a sequence folder has frames for (video stems and image folder names), sorted.
-std::vector<std::string> SequenceCameraNames(const std::filesystem::path& sequence);
-
 }  // namespace mocap

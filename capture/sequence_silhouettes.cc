@@ -42,7 +42,6 @@ struct CameraWork {
   std::string name;
   cv::Size frame_size;
   cv::Size working_size;
-  cv::Size distance_size;
   Camera working_camera;  // the calibration at the working size
   cv::Mat person_region;
   cv::Rect region_box;  // bounding box of person_region (empty: the whole image)
@@ -113,7 +112,6 @@ SequenceSilhouetteOptions ReadSilhouetteOptions(const fs::path& path) {
   }
   reader.Read("use_plates", &options.use_plates);
   reader.Read("use_temporal", &options.use_temporal);
-  reader.Read("distance_scale", &options.distance_scale);
   reader.Read("working_scale", &silhouette.working_scale);
   reader.Read("chroma_sigmas", &silhouette.chroma_sigmas);
   reader.Read("chroma_floor", &silhouette.chroma_floor);
@@ -144,10 +142,6 @@ bool SequenceSilhouetteOptions::Check() const {
   bool ok = silhouette.Check();
   if (first_frame < 0 || frame_count < 0) {
     spdlog::error("SequenceSilhouetteOptions: first_frame and frame_count must not be negative");
-    ok = false;
-  }
-  if (!(distance_scale > 0 && distance_scale <= 1)) {
-    spdlog::error("SequenceSilhouetteOptions: distance_scale must be in (0, 1]");
     ok = false;
   }
   if (!use_plates && !use_temporal) {
@@ -189,7 +183,6 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
                       std::max(1, static_cast<int>(std::lround(camera.frame_size.height * scale))));
     };
     camera.working_size = scaled(silhouette.working_scale);
-    camera.distance_size = scaled(options.distance_scale);
     const Camera& calibrated = calibration.cameras[c];
     camera.working_camera = ResizeCameraImage(calibrated, camera.working_size.width, camera.working_size.height);
     if (silhouette.region_radius_m > 0) {
@@ -304,13 +297,6 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
                                                camera.person_region, silhouette);
     });
     if (hull) masks = hull->Apply(masks);
-    ParallelFor(num_cameras, options.threads, [&](int c) {
-      if (masks[c].empty()) return;
-      // The tracker's distance transforms, at its working size.
-      cv::Mat small;
-      cv::resize(masks[c], small, work[c].distance_size, 0, 0, cv::INTER_AREA);
-      DistanceTransforms(small);
-    });
     silhouette_ms.push_back(MillisecondsSince(start));
     ParallelFor(num_cameras, options.threads, [&](int c) {
       CameraWork& camera = work[c];

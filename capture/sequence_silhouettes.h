@@ -1,6 +1,7 @@
 // Silhouettes of a whole sequence folder: background models per camera (plate, temporal, or
-// both), the per-frame colour test and clean-up on all cameras in parallel, distance transforms
-// at the tracker's working size, and masks written as <out>/<camera>/<frame:06d>.png.
+// both), the per-frame colour test, clean-up and agreement between cameras on all cameras in
+// parallel, and masks written as <out>/<camera>/<frame:06d>.png. (The tracker makes its distance
+// transforms from the masks it reads: capture/silhouette.h DistanceTransforms.)
 #pragma once
 
 #include <filesystem>
@@ -18,7 +19,7 @@ enum class SilhouetteMethod {
 };
 
 // Reads a silhouette config (configs/silhouettes.json: the SilhouetteOptions fields, plus
-// "method", "use_plates", "use_temporal", "distance_scale"; absent keys keep their defaults);
+// "method", "use_plates", "use_temporal"; absent keys keep their defaults);
 // unknown keys and bad values are InputErrors naming the file and key.
 struct SequenceSilhouetteOptions;
 SequenceSilhouetteOptions ReadSilhouetteOptions(const std::filesystem::path& path);
@@ -35,8 +36,6 @@ struct SequenceSilhouetteOptions {
   // Frames [first, first + count) (count 0: to the end).
   int first_frame = 0;
   int frame_count = 0;
-  // Scale of the distance transforms relative to the camera (the tracker's working scale).
-  double distance_scale = 0.5;
   int threads = 0;  // 0: one per core
   bool Check() const;  // logs each violated constraint and returns false
 };
@@ -56,8 +55,8 @@ struct CameraSilhouetteStats {
 struct SequenceSilhouetteStats {
   std::vector<CameraSilhouetteStats> cameras;
   int frames = 0;
-  // Per frame, medians over frames: decoding (all cameras), then silhouettes plus distance
-  // transforms (all cameras, in parallel), in milliseconds.
+  // Per frame, medians over frames: decoding (all cameras), then silhouettes (colour test,
+  // clean-up and agreement, all cameras in parallel), in milliseconds.
   double read_ms_per_frame = 0;
   double silhouette_ms_per_frame = 0;
   double background_seconds = 0;  // building the background models
