@@ -7,6 +7,7 @@ add_library(mocap_tracking
   export_gltf.cc
   export_track.cc
   export_trc.cc
+  inertia.cc
   overlay.cc
   pose_fitter.cc
   silhouette_view.cc
