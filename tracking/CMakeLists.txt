@@ -8,6 +8,7 @@ add_library(mocap_tracking
   export_track.cc
   export_trc.cc
   inertia.cc
+  inverse_dynamics.cc
   overlay.cc
   pose_fitter.cc
   silhouette_view.cc
