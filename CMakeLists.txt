@@ -49,6 +49,8 @@ find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(LibXml2 REQUIRED)  # Qualisys .qca.txt import (capture/calibration_import)
 find_package(TinyGLTF REQUIRED)
+# MuJoCo: the physics engine the inverse dynamics are cross-checked with (tests only).
+find_package(mujoco REQUIRED)
 
 # Where the shipped assets live; the binary falls back to this folder when no path is given.
 set(MOCAP_DATA_DIR "${PROJECT_SOURCE_DIR}/data")

@@ -10,6 +10,7 @@ add_executable(mocap
   main.cc
   makehuman_commands.cc
   model_commands.cc
+  physics_commands.cc
   render_commands.cc
   track_commands.cc
 )

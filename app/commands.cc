@@ -10,6 +10,7 @@
 #include "app/learn_commands.h"
 #include "app/makehuman_commands.h"
 #include "app/model_commands.h"
+#include "app/physics_commands.h"
 #include "app/render_commands.h"
 #include "app/track_commands.h"
 #include "core/error.h"
@@ -47,6 +48,8 @@ const std::vector<Command>& Commands() {
       {"export", "Write a track (or ground truth) as BVH, glTF binary, TRC or analysis JSON", DefineExport},
       {"overlay", "Videos of a track drawn over its sequence, per camera and as a mosaic", DefineOverlay},
       {"plot", "Plots of a track: joint angles, bone lengths, fit quality", DefinePlot},
+      {"export-mjcf", "Write a subject's articulated body (masses from its mesh) as a MuJoCo MJCF model",
+       DefineExportMjcf},
   };
   return commands;
 }

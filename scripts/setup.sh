@@ -10,6 +10,7 @@ packages=(
   libeigen3-dev libceres-dev libopencv-dev libopencv-contrib-dev libopenmesh-dev
   nlohmann-json3-dev libtomlplusplus-dev libspdlog-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libxml2-dev libtinygltf-dev
+  libmujoco-dev libqhull-dev
 )
 
 missing=()

@@ -1,6 +1,7 @@
 # mocap_tracking: the tracker (silhouette views, the per-frame pose fit, the sequence loop) and
 # the scoring of tracks against ground truth, and the exports and pictures of a track (BVH, glTF,
-# TRC, analysis JSON, overlay videos, plots).
+# TRC, analysis JSON, overlay videos, plots), and the physics prior (inertia from the mesh,
+# inverse dynamics, MJCF export, contacts).
 add_library(mocap_tracking
   evaluation.cc
   export_bvh.cc
@@ -9,7 +10,9 @@ add_library(mocap_tracking
   export_trc.cc
   inertia.cc
   inverse_dynamics.cc
+  mjcf_export.cc
   overlay.cc
+  physics_options.cc
   pose_fitter.cc
   silhouette_view.cc
   tracker.cc

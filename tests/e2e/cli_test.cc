@@ -55,7 +55,7 @@ TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   for (const char* command : {"demo", "synth-model", "model-info", "pose-mesh", "makehuman-pack",
                               "makehuman-subject", "synth-scans", "scan-sheet", "retarget", "learn", "fit-scan",
                               "render", "silhouettes", "record", "calibrate", "calib", "track", "eval",
-                              "export", "overlay", "plot"}) {
+                              "export", "overlay", "plot", "export-mjcf"}) {
     EXPECT_THAT(help.output, HasSubstr(command));
     const RunResult command_help = RunMocap(std::string(command) + " --help");
     EXPECT_EQ(command_help.exit_code, 0) << command;
@@ -235,6 +235,44 @@ TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
 
   EXPECT_EQ(RunMocap("no-such-command").exit_code, 2);
   EXPECT_EQ(RunMocap("synth-model --out " + (dir / "m.mbm").string() + " --rings 3").exit_code, 2);
+}
+
+// export-mjcf writes a MuJoCo model of the mean subject (or one from a JSON file) and nothing
+// on bad input.
+TEST(CliTest, ExportMjcfWritesTheSubjectAndNamesBadInput) {
+  const fs::path dir = TestDir("mjcf");
+  fs::create_directories(dir);
+  const RunResult mean = RunMocap("export-mjcf --out " + (dir / "mean.xml").string() + " --floor");
+  ASSERT_EQ(mean.exit_code, 0) << mean.output;
+  const std::string xml = ReadFileToString(dir / "mean.xml");
+  EXPECT_THAT(xml, HasSubstr("<freejoint name=\"Hips\"/>"));
+  EXPECT_THAT(xml, HasSubstr("<joint name=\"LeftLeg\" type=\"hinge\""));
+  EXPECT_THAT(xml, HasSubstr("name=\"floor\""));
+  EXPECT_THAT(mean.output, HasSubstr("60 degrees of freedom"));
+
+  // Longer legs make a heavier body.
+  WriteFileAtomically(dir / "subject.json", R"({"bone_lengths": {"LeftLeg": 0.55, "RightLeg": 0.55}})");
+  const RunResult tall = RunMocap("export-mjcf --out " + (dir / "tall.xml").string() + " --subject " +
+                                  (dir / "subject.json").string());
+  ASSERT_EQ(tall.exit_code, 0) << tall.output;
+  auto mass_of = [](const std::string& output) {
+    const size_t at = output.find("mass ");
+    return at == std::string::npos ? 0.0 : std::stod(output.substr(at + 5));
+  };
+  EXPECT_GT(mass_of(tall.output), mass_of(mean.output) + 0.5) << tall.output << mean.output;
+
+  WriteFileAtomically(dir / "physics.json", R"({"inertia": {"densty_kg_m3": 1000}})");
+  const RunResult typo = RunMocap("export-mjcf --out " + (dir / "typo.xml").string() + " --physics " +
+                                  (dir / "physics.json").string());
+  EXPECT_EQ(typo.exit_code, 2);
+  EXPECT_THAT(typo.output, HasSubstr("physics.json: inertia: unknown key 'densty_kg_m3'"));
+  EXPECT_FALSE(fs::exists(dir / "typo.xml"));
+  WriteFileAtomically(dir / "alien.json", R"({"bone_lengths": {"Tail": 0.3}})");
+  const RunResult alien = RunMocap("export-mjcf --out " + (dir / "alien.xml").string() + " --subject " +
+                                   (dir / "alien.json").string());
+  EXPECT_EQ(alien.exit_code, 2);
+  EXPECT_THAT(alien.output, HasSubstr("alien.json: bone_lengths: Tail"));
+  EXPECT_FALSE(fs::exists(dir / "alien.xml"));
 }
 
 // Capture commands: a device that does not exist, a sequence without frames, masks that exist.

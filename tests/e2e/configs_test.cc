@@ -1,11 +1,15 @@
 // Every file in configs/ loads and passes its checks; a config without a loader fails here, so
 // each new kind of config comes with one.
 #include <filesystem>
+#include <fstream>
+#include <string>
 
 #include <gtest/gtest.h>
 
 #include "capture/sequence_silhouettes.h"
+#include "core/error.h"
 #include "model/rig.h"
+#include "tracking/physics_options.h"
 #include "tracking/tracker_options.h"
 #include "tests/model/test_models.h"
 
@@ -25,6 +29,8 @@ TEST(ConfigsTest, EveryConfigLoads) {
       EXPECT_NO_THROW(Rig(testing::SmallBody(), ReadRigConfig(path)));
     } else if (path.filename() == "tracker.json") {
       EXPECT_NO_THROW(ReadTrackerOptions(path));
+    } else if (path.filename() == "physics.json") {
+      EXPECT_NO_THROW(ReadPhysicsOptions(path));
     } else if (path.filename() == "silhouettes.json") {
       EXPECT_NO_THROW(ReadSilhouetteOptions(path));
     } else {
@@ -33,6 +39,30 @@ TEST(ConfigsTest, EveryConfigLoads) {
     ++loaded;
   }
   EXPECT_GE(loaded, 1);
+}
+
+// The physics config is read strictly: an unknown key or a bad value names the file and key.
+TEST(ConfigsTest, PhysicsConfigRejectsUnknownKeysAndBadValues) {
+  const fs::path folder = fs::temp_directory_path() / "mocap_configs_test_physics";
+  fs::create_directories(folder);
+  auto message_of = [&folder](const std::string& text) -> std::string {
+    const fs::path path = folder / "physics.json";
+    std::ofstream(path) << text;
+    try {
+      ReadPhysicsOptions(path);
+    } catch (const InputError& error) {
+      return error.what();
+    }
+    return "";
+  };
+  const std::string unknown = message_of(R"({"inertia": {"density": 1000}})");
+  EXPECT_NE(unknown.find("physics.json"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("density"), std::string::npos) << unknown;
+  const std::string negative = message_of(R"({"inertia": {"density_kg_m3": -5}})");
+  EXPECT_NE(negative.find("density_kg_m3"), std::string::npos) << negative;
+  EXPECT_NE(message_of(R"({"inertia": {"voxel_size_m": "small"}})").find("voxel_size_m"), std::string::npos);
+  EXPECT_EQ(message_of(R"({"inertia": {"density_kg_m3": 1000}})"), "");
+  fs::remove_all(folder);
 }
 
 }  // namespace
