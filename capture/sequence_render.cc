@@ -1,6 +1,7 @@
 #include "capture/sequence_render.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -179,6 +180,50 @@ void CentreMotion(const Eigen::Vector2d& target_xy, std::vector<Pose>* poses) {
   for (Pose& pose : *poses) pose.root_translation_m.head<2>() += target_xy - mean;
 }
 
+std::vector<std::map<std::string, bool>> FloorFootContacts(const BodyModel& model, const BodyShape& shape,
+                                                           const std::vector<Pose>& poses,
+                                                           const SequenceRenderOptions& options) {
+  const int num_frames = static_cast<int>(poses.size());
+  const std::vector<std::vector<int>> feet = {FootVertices(model, "Left"), FootVertices(model, "Right")};
+  const std::array<const char*, 2> names = {"LeftFoot", "RightFoot"};
+  std::vector<std::array<double, 2>> lowest(num_frames);
+  std::vector<Eigen::Matrix3Xd> joints(num_frames);
+  BodyState<double> state(model);
+  SetShape(model, shape, &state);
+  for (int f = 0; f < num_frames; ++f) {
+    SetPose(model, poses[f], &state);
+    joints[f] = JointPositions(model, shape, poses[f]);
+    for (int side = 0; side < 2; ++side) {
+      double low = std::numeric_limits<double>::infinity();
+      for (int v : feet[side]) low = std::min(low, state.posed_vertices(2, v));
+      lowest[f][side] = low;
+    }
+  }
+  // Contacts: low and slow. The horizontal speed of a foot is the slower of its ankle and ball.
+  auto bone = [&model](const char* name) { return model.Tree().Find(name).value_or(-1); };
+  const int left_foot = bone("LeftFoot"), right_foot = bone("RightFoot");
+  const int left_toe = bone("LeftToeBase"), right_toe = bone("RightToeBase");
+  const std::array<std::array<int, 2>, 2> foot_joints = {{{left_foot, left_toe}, {right_foot, right_toe}}};
+  std::vector<std::map<std::string, bool>> contacts(num_frames);
+  for (int f = 0; f < num_frames; ++f) {
+    const int before = std::max(0, f - 1), after = std::min(num_frames - 1, f + 1);
+    for (int side = 0; side < 2; ++side) {
+      double speed = std::numeric_limits<double>::infinity();
+      for (int joint : foot_joints[side]) {
+        if (joint < 0) continue;
+        if (after == before) {
+          speed = 0;
+          continue;
+        }
+        const Eigen::Vector2d step = joints[after].col(joint).head<2>() - joints[before].col(joint).head<2>();
+        speed = std::min(speed, step.norm() * options.fps / (after - before));
+      }
+      contacts[f][names[side]] = lowest[f][side] < options.contact_height_m && speed < options.contact_speed_m_s;
+    }
+  }
+  return contacts;
+}
+
 SequenceRenderStats RenderSequence(const BodyModel& model, const BodyShape& shape, const std::vector<Pose>& poses,
                                    const Calibration& calibration, const SequenceRenderOptions& options,
                                    const fs::path& out, bool replace) {
@@ -225,7 +270,6 @@ SequenceRenderStats RenderSequence(const BodyModel& model, const BodyShape& shap
     truth.bone_lengths_m[model.Tree().Name(b)] = shape.bone_lengths_m[b];
   }
   truth.contact_bones = {"LeftFoot", "RightFoot"};
-  std::vector<std::array<double, 2>> lowest(num_frames);
   std::vector<double> render_ms(num_cameras, 0.0), iou_sum(num_cameras, 0.0);
 
   BodyState<double> state(model);
@@ -236,11 +280,6 @@ SequenceRenderStats RenderSequence(const BodyModel& model, const BodyShape& shap
     SetPose(model, poses[f], &state);
     mesh.vertices = state.Positions();
     truth.frames.push_back(GroundTruthFrame{f, JointPositions(model, shape, poses[f]), {}});
-    for (int side = 0; side < 2; ++side) {
-      double low = std::numeric_limits<double>::infinity();
-      for (int v : feet[side]) low = std::min(low, mesh.vertices(2, v));
-      lowest[f][side] = low;
-    }
     ParallelFor(num_cameras, options.threads, [&](int c) {
       const Camera& camera = calibration.cameras[c];
       const cv::Mat shadow = ContactShadow(mesh.vertices, feet, camera);
@@ -276,31 +315,12 @@ SequenceRenderStats RenderSequence(const BodyModel& model, const BodyShape& shap
   }
   for (cv::VideoWriter& writer : writers) writer.release();
 
-  // Contacts: low and slow. The horizontal speed of a foot is the slower of its ankle and ball.
   SequenceRenderStats stats;
-  auto bone = [&model](const char* name) { return model.Tree().Find(name).value_or(-1); };
-  const int left_foot = bone("LeftFoot"), right_foot = bone("RightFoot");
-  const int left_toe = bone("LeftToeBase"), right_toe = bone("RightToeBase");
-  const std::array<std::array<int, 2>, 2> foot_joints = {{{left_foot, left_toe}, {right_foot, right_toe}}};
+  const std::vector<std::map<std::string, bool>> contacts = FloorFootContacts(model, shape, poses, options);
   int contact_frames[2] = {0, 0};
   for (int f = 0; f < num_frames; ++f) {
-    const int before = std::max(0, f - 1), after = std::min(num_frames - 1, f + 1);
-    for (int side = 0; side < 2; ++side) {
-      double speed = std::numeric_limits<double>::infinity();
-      for (int joint : foot_joints[side]) {
-        if (joint < 0) continue;
-        if (after == before) {
-          speed = 0;
-          continue;
-        }
-        const Eigen::Vector2d step = truth.frames[after].joints_m.col(joint).head<2>() -
-                                     truth.frames[before].joints_m.col(joint).head<2>();
-        speed = std::min(speed, step.norm() * options.fps / (after - before));
-      }
-      const bool contact = lowest[f][side] < options.contact_height_m && speed < options.contact_speed_m_s;
-      truth.frames[f].contacts[truth.contact_bones[side]] = contact;
-      contact_frames[side] += contact;
-    }
+    truth.frames[f].contacts = contacts[f];
+    for (int side = 0; side < 2; ++side) contact_frames[side] += contacts[f].at(truth.contact_bones[side]);
   }
   WriteGroundTruth(truth, partial);
   SequenceInfo info;

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,14 @@ cv::Mat GenerateBackground(const Camera& camera, uint64_t seed);
 SequenceRenderStats RenderSequence(const BodyModel& model, const BodyShape& shape, const std::vector<Pose>& poses,
                                    const Calibration& calibration, const SequenceRenderOptions& options,
                                    const std::filesystem::path& out, bool replace);
+
+// The ground truth's foot contacts of a motion (world Z up, floor z = 0), as RenderSequence
+// writes them: per frame, "LeftFoot" and "RightFoot" are in contact while the foot's lowest
+// vertex is within options.contact_height_m of the floor and the slower of its ankle and ball
+// moves slower than options.contact_speed_m_s horizontally (central differences at options.fps).
+std::vector<std::map<std::string, bool>> FloorFootContacts(const BodyModel& model, const BodyShape& shape,
+                                                           const std::vector<Pose>& poses,
+                                                           const SequenceRenderOptions& options);
 
 // Moves a motion horizontally so that its mean root position lies over `target_xy`.
 void CentreMotion(const Eigen::Vector2d& target_xy, std::vector<Pose>* poses);

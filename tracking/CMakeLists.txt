@@ -3,6 +3,7 @@
 # TRC, analysis JSON, overlay videos, plots), and the physics prior (inertia from the mesh,
 # inverse dynamics, MJCF export, contacts).
 add_library(mocap_tracking
+  contacts.cc
   evaluation.cc
   export_bvh.cc
   export_gltf.cc

@@ -6,7 +6,11 @@
 
 namespace mocap {
 
-bool PhysicsOptions::Check() const { return inertia.Check(); }
+bool PhysicsOptions::Check() const {
+  const bool inertia_ok = inertia.Check();
+  const bool contacts_ok = contacts.Check();
+  return inertia_ok && contacts_ok;
+}
 
 PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
   const nlohmann::json json = ReadJsonFile(path);
@@ -23,6 +27,29 @@ PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
     CheckValue(options.inertia.density_kg_m3 > 0, inertia, "density_kg_m3", "must be positive");
     CheckValue(options.inertia.voxel_size_m > 0, inertia, "voxel_size_m", "must be positive");
     inertia.Finish();
+  }
+  if (reader.Has("contacts")) {
+    JsonObjectReader contacts = reader.Child("contacts");
+    ContactOptions& c = options.contacts;
+    contacts.Read("friction_coefficient", &c.friction_coefficient);
+    contacts.Read("engage_speed_m_s", &c.engage_speed_m_s);
+    contacts.Read("release_speed_m_s", &c.release_speed_m_s);
+    contacts.Read("flight_force_share", &c.flight_force_share);
+    contacts.Read("engage_force_share", &c.engage_force_share);
+    contacts.Read("release_force_share", &c.release_force_share);
+    contacts.Read("moment_length_m", &c.moment_length_m);
+    contacts.Read("joint_torque_weight", &c.joint_torque_weight);
+    contacts.Read("hands", &c.hands);
+    CheckValue(c.friction_coefficient > 0, contacts, "friction_coefficient", "must be positive");
+    CheckValue(c.engage_speed_m_s > 0, contacts, "engage_speed_m_s", "must be positive");
+    CheckValue(c.release_speed_m_s >= c.engage_speed_m_s, contacts, "release_speed_m_s", "must be >= engage_speed_m_s");
+    CheckValue(c.flight_force_share >= 0 && c.flight_force_share < 1, contacts, "flight_force_share", "must be in [0, 1)");
+    CheckValue(c.engage_force_share > 0, contacts, "engage_force_share", "must be positive");
+    CheckValue(c.release_force_share >= 0 && c.release_force_share <= c.engage_force_share, contacts,
+               "release_force_share", "must be in [0, engage_force_share]");
+    CheckValue(c.moment_length_m > 0, contacts, "moment_length_m", "must be positive");
+    CheckValue(c.joint_torque_weight >= 0, contacts, "joint_torque_weight", "must not be negative");
+    contacts.Finish();
   }
   reader.Finish();
   if (!options.Check()) throw InputError(path.string() + ": invalid physics options (see above)");

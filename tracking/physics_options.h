@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "tracking/contacts.h"
 #include "tracking/inertia.h"
 
 namespace mocap {
@@ -11,6 +12,8 @@ namespace mocap {
 struct PhysicsOptions {
   // Density and voxel size of the inertial parameters from the mesh.
   InertiaOptions inertia;
+  // Candidates, thresholds and hysteresis of the contact inference.
+  ContactOptions contacts;
   bool Check() const;  // logs each violated constraint and returns false
 };
 

@@ -36,6 +36,18 @@ inline const ArticulatedBody& DefaultBody() {
   return body;
 }
 
+// Every bone a ball joint without limits: represents any pose exactly (retargeted clips).
+inline const Rig& FreeRig() {
+  static const Rig rig(DefaultModel(), RigConfig{});
+  return rig;
+}
+
+inline const ArticulatedBody& FreeBody() {
+  static const ArticulatedBody body =
+      MakeArticulatedBody(DefaultModel(), FreeRig(), BodyShape::Mean(DefaultModel()), DefaultInertia());
+  return body;
+}
+
 // Rig coordinates drawn uniformly within `share` of each joint's limits (unlimited ones within
 // ±share rad), root translation within ±1 m.
 inline Eigen::VectorXd RandomCoordinates(std::mt19937* random, double share) {
