@@ -14,6 +14,7 @@ add_library(mocap_tracking
   mjcf_export.cc
   overlay.cc
   physics_options.cc
+  physics_prior.cc
   pose_fitter.cc
   silhouette_view.cc
   tracker.cc

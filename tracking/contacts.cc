@@ -37,14 +37,15 @@ class LinearResidual : public ceres::CostFunction {
   Eigen::VectorXd b_;
 };
 
-// Two unit vectors spanning the plane perpendicular to `up`.
-void TangentBasis(const Eigen::Vector3d& up, Eigen::Vector3d* first, Eigen::Vector3d* second) {
-  const Eigen::Vector3d seed = std::abs(up.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-  *first = up.cross(seed).normalized();
-  *second = up.cross(*first);
-}
-
 }  // namespace
+
+std::array<Eigen::Vector3d, 4> FrictionPyramidEdges(const Eigen::Vector3d& world_up, double friction_coefficient) {
+  const Eigen::Vector3d up = world_up.normalized();
+  const Eigen::Vector3d seed = std::abs(up.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d first = up.cross(seed).normalized(), second = up.cross(first);
+  const double mu = friction_coefficient;
+  return {up + mu * first, up - mu * first, up + mu * second, up - mu * second};
+}
 
 bool ContactOptions::Check() const {
   bool ok = true;
@@ -141,11 +142,7 @@ std::vector<Eigen::Vector3d> FitContactForces(const std::vector<Eigen::Vector3d>
     }
     return {};
   }
-  // The pyramid's edges: up ± μ·tangent; a force is a non-negative mix of them.
-  Eigen::Vector3d tangent_a, tangent_b;
-  TangentBasis(up, &tangent_a, &tangent_b);
-  const double mu = options.friction_coefficient;
-  const Eigen::Vector3d edges[4] = {up + mu * tangent_a, up - mu * tangent_a, up + mu * tangent_b, up - mu * tangent_b};
+  const std::array<Eigen::Vector3d, 4> edges = FrictionPyramidEdges(up, options.friction_coefficient);
   // force_from_mix (3·points x 4·points) takes the edge weights to the points' forces.
   Eigen::MatrixXd force_from_mix = Eigen::MatrixXd::Zero(3 * num_points, 4 * num_points);
   for (int i = 0; i < num_points; ++i) {

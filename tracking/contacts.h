@@ -17,6 +17,7 @@
 // An active contact point does not slide; the tracker's prior holds it (tracking/physics_prior.h).
 #pragma once
 
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -79,6 +80,10 @@ struct ContactFrame {
   // Per body part: any of its candidates active.
   std::map<std::string, bool> parts;
 };
+
+// The four edges of the friction pyramid (world): up ± μ·tangent along two tangents; a force
+// inside the pyramid is a non-negative mix of them.
+std::array<Eigen::Vector3d, 4> FrictionPyramidEdges(const Eigen::Vector3d& world_up, double friction_coefficient);
 
 // Contact forces at `points` (world) pushing along up inside the pyramid that best give the
 // root wrench (force, moment about `root_in_world`), with `joint_torques` (num_coordinates x

@@ -3,13 +3,22 @@
 #include <string>
 
 #include "core/config.h"
+#include "core/log.h"
 
 namespace mocap {
+
+bool PhysicsPriorOptions::Check() const {
+  const bool ok = root_weight >= 0 && torque_weight >= 0 && torque_smoothness_weight >= 0 && no_slip_weight >= 0 &&
+                  dynamics_loss_scale >= 0;
+  if (!ok) spdlog::error("physics prior options: weights and the loss scale must not be negative");
+  return ok;
+}
 
 bool PhysicsOptions::Check() const {
   const bool inertia_ok = inertia.Check();
   const bool contacts_ok = contacts.Check();
-  return inertia_ok && contacts_ok;
+  const bool prior_ok = prior.Check();
+  return inertia_ok && contacts_ok && prior_ok;
 }
 
 PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
@@ -50,6 +59,18 @@ PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
     CheckValue(c.moment_length_m > 0, contacts, "moment_length_m", "must be positive");
     CheckValue(c.joint_torque_weight >= 0, contacts, "joint_torque_weight", "must not be negative");
     contacts.Finish();
+  }
+  if (reader.Has("prior")) {
+    JsonObjectReader prior = reader.Child("prior");
+    for (auto [key, value] : {std::pair<const char*, double*>{"root_weight", &options.prior.root_weight},
+                              {"torque_weight", &options.prior.torque_weight},
+                              {"torque_smoothness_weight", &options.prior.torque_smoothness_weight},
+                              {"no_slip_weight", &options.prior.no_slip_weight},
+                              {"dynamics_loss_scale", &options.prior.dynamics_loss_scale}}) {
+      prior.Read(key, value);
+      CheckValue(*value >= 0, prior, key, "must not be negative");
+    }
+    prior.Finish();
   }
   reader.Finish();
   if (!options.Check()) throw InputError(path.string() + ": invalid physics options (see above)");

@@ -9,11 +9,31 @@
 
 namespace mocap {
 
+// Weights of the tracker's physics terms (tracking/physics_prior.h). Every term's rows are
+// dimensionless (forces over the body's weight, torques over weight x 1 m, slides over 1 cm);
+// its cost is weight x ½ Σ rows², next to the silhouette terms' pixels.
+struct PhysicsPriorOptions {
+  // The root's generalised force no contact explains.
+  double root_weight = 20;
+  // Joint torque magnitude.
+  double torque_weight = 1;
+  // Change of the joint torques from one frame to the next.
+  double torque_smoothness_weight = 2;
+  // Slide of an active contact point between frames.
+  double no_slip_weight = 4;
+  // Cauchy scale of the dynamics rows (root, torque, smoothness together), in their units: a
+  // frame whose contacts are wrong pulls with bounded force. 0 turns the robust loss off.
+  double dynamics_loss_scale = 1;
+  bool Check() const;  // logs each violated constraint and returns false
+};
+
 struct PhysicsOptions {
   // Density and voxel size of the inertial parameters from the mesh.
   InertiaOptions inertia;
   // Candidates, thresholds and hysteresis of the contact inference.
   ContactOptions contacts;
+  // Weights of the tracker's terms.
+  PhysicsPriorOptions prior;
   bool Check() const;  // logs each violated constraint and returns false
 };
 

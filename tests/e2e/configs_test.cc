@@ -62,6 +62,9 @@ TEST(ConfigsTest, PhysicsConfigRejectsUnknownKeysAndBadValues) {
   EXPECT_NE(negative.find("density_kg_m3"), std::string::npos) << negative;
   EXPECT_NE(message_of(R"({"inertia": {"voxel_size_m": "small"}})").find("voxel_size_m"), std::string::npos);
   EXPECT_EQ(message_of(R"({"inertia": {"density_kg_m3": 1000}})"), "");
+  EXPECT_NE(message_of(R"({"prior": {"no_slip_weight": -1}})").find("prior: no_slip_weight"), std::string::npos);
+  EXPECT_NE(message_of(R"({"contacts": {"release_speed_m_s": 0.1}})").find("release_speed_m_s"), std::string::npos);
+  EXPECT_NE(message_of(R"({"contact": {}})").find("'contact'"), std::string::npos);
   fs::remove_all(folder);
 }
 

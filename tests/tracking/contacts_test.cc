@@ -85,7 +85,7 @@ TEST(ContactsTest, FallingBodyHasNoContact) {
       return moved;
     };
     const double t = step * dt;
-    const ContactFrame frame = estimator.Update(at(t - dt + 1e-9), at(t), at(t + dt));
+    const ContactFrame frame = estimator.Update(at(t - dt), at(t), at(t + dt));
     EXPECT_TRUE(frame.flight) << step;
     for (bool active : frame.active) EXPECT_FALSE(active) << step;
     EXPECT_LT(frame.root_force_in_world.norm(), 1e-3 * DefaultBody().total_mass_kg * 9.81) << step;
