@@ -29,6 +29,7 @@ PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
     std::string description;
     reader.Read("description", &description);
   }
+  reader.Read("write_dynamics", &options.write_dynamics);
   if (reader.Has("inertia")) {
     JsonObjectReader inertia = reader.Child("inertia");
     inertia.Read("density_kg_m3", &options.inertia.density_kg_m3);

@@ -34,6 +34,8 @@ struct PhysicsOptions {
   ContactOptions contacts;
   // Weights of the tracker's terms.
   PhysicsPriorOptions prior;
+  // The tracker writes each frame's joint torques and contact forces ("dynamics").
+  bool write_dynamics = false;
   bool Check() const;  // logs each violated constraint and returns false
 };
 
