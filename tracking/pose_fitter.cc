@@ -356,7 +356,8 @@ double PoseFitter::Cost(const std::vector<const SilhouetteView*>& views, const E
 }
 
 PoseFitResult PoseFitter::Fit(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& start,
-                              const Eigen::VectorXd& prior, double prior_scale, int max_iterations) const {
+                              const Eigen::VectorXd& prior, double prior_scale, int max_iterations,
+                              const ExtraResiduals& extra) const {
   Eigen::VectorXd lower, upper;
   rig_.Bounds(&lower, &upper);
   PoseFitResult result;
@@ -369,6 +370,7 @@ PoseFitResult PoseFitter::Fit(const std::vector<const SilhouetteView*>& views, c
     const std::unique_ptr<ceres::Problem> problem =
         BuildProblem(*this, views, options_, prior, prior_scale, coverage_loss_px, result.parameters.data());
     if (problem->NumResidualBlocks() == 0) break;
+    if (extra) extra(problem.get(), result.parameters.data());
     ceres::Solver::Options solver;
     solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     solver.max_num_iterations = max_iterations;

@@ -17,6 +17,7 @@
 // residual block then only chains its own pixel derivative. Ceres applies the robust losses.
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -26,7 +27,15 @@
 #include "tracking/silhouette_view.h"
 #include "tracking/tracker_options.h"
 
+namespace ceres {
+class Problem;
+}
+
 namespace mocap {
+
+// Adds more terms on the frame's parameters (rig.NumParameters() values) to a problem the
+// fitter built, e.g. the physics prior (tracking/physics_prior.h); called for every problem.
+using ExtraResiduals = std::function<void(ceres::Problem* problem, double* parameters)>;
 
 struct PoseFitResult {
   Eigen::VectorXd parameters;
@@ -41,8 +50,10 @@ class PoseFitter {
 
   // Fits from `start`; `prior` (same size) is the prediction the prior pulls towards, and
   // `prior_scale` scales the prior's weights (0 turns it off). Empty views are skipped.
+  // `extra` adds terms to every problem (none when empty).
   PoseFitResult Fit(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& start,
-                    const Eigen::VectorXd& prior, double prior_scale, int max_iterations) const;
+                    const Eigen::VectorXd& prior, double prior_scale, int max_iterations,
+                    const ExtraResiduals& extra = {}) const;
 
   // The sampled model points (3 x P, world) for rig parameters, and their unit normals.
   Eigen::Matrix3Xd ModelPoints(const Eigen::VectorXd& parameters, Eigen::Matrix3Xd* normals = nullptr) const;

@@ -33,6 +33,33 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// A frame's dynamics for the output: joint torques by bone (N m, the bone's axes; one value
+// for a hinge), contact forces by candidate (N, world), what the root still needs.
+nlohmann::json DynamicsJson(const BodyModel& model, const Rig& rig, const PhysicsPrior& prior, const ContactFrame& contacts,
+                            const Eigen::VectorXd& joint_torques) {
+  nlohmann::json torques = nlohmann::json::object();
+  for (int bone = 0; bone < model.NumBones(); ++bone) {
+    const int offset = rig.ParameterOffset(bone);
+    if (offset < 6 || joint_torques.size() == 0) continue;
+    const int count = rig.Joint(bone).type == JointType::kBall ? 3 : 1;
+    std::vector<double> values;
+    for (int k = 0; k < count; ++k) values.push_back(joint_torques[offset - 6 + k]);
+    torques[model.Tree().Name(bone)] = values;
+  }
+  nlohmann::json forces = nlohmann::json::object();
+  for (size_t i = 0; i < contacts.active.size(); ++i) {
+    if (!contacts.active[i]) continue;
+    const Eigen::Vector3d& force = contacts.forces_in_world[i];
+    forces[prior.Candidates()[i].name] = {force.x(), force.y(), force.z()};
+  }
+  return {{"lag_frames", 1},
+          {"flight", contacts.flight},
+          {"joint_torques_nm", torques},
+          {"contact_forces_n", forces},
+          {"unexplained_root_share", contacts.unexplained_share}};
+}
+
+
 std::vector<const SilhouetteView*> Usable(const std::vector<SilhouetteView>& views) {
   std::vector<const SilhouetteView*> usable;
   for (const SilhouetteView& view : views) {
@@ -159,6 +186,13 @@ Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& 
   return fit.parameters;
 }
 
+void Tracker::EnablePhysics(const PhysicsOptions& options, double fps) {
+  if (!options.Check() || !(fps > 0)) throw std::invalid_argument("Tracker::EnablePhysics: invalid options or fps");
+  physics_options_ = options;
+  fps_ = fps;
+  physics_.reset();
+}
+
 TrackedFrame Tracker::Track(int frame, const std::vector<SilhouetteView>& views) {
   TrackedFrame result;
   result.frame = frame;
@@ -168,6 +202,7 @@ TrackedFrame Tracker::Track(int frame, const std::vector<SilhouetteView>& views)
   if (usable.empty()) {
     result.status = "no silhouette";
     before_previous_.reset();
+    if (physics_) physics_->Reset();
     if (previous_) {
       result.parameters = *previous_;
       result.pose = rig_.ToPose(*previous_);
@@ -190,7 +225,9 @@ TrackedFrame Tracker::Track(int frame, const std::vector<SilhouetteView>& views)
   } else {
     Eigen::VectorXd prediction = *previous_;
     if (before_previous_) prediction += options_.velocity_damping * (*previous_ - *before_previous_);
-    const PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations);
+    ExtraResiduals physics_terms;
+    if (physics_) physics_terms = [this](ceres::Problem* problem, double* parameters) { physics_->AddResiduals(problem, parameters); };
+    const PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations, physics_terms);
     result.parameters = fit.parameters;
     result.cost = fit.cost;
     result.iterations = fit.iterations;
@@ -204,16 +241,30 @@ TrackedFrame Tracker::Track(int frame, const std::vector<SilhouetteView>& views)
     result.status = "lost";
     previous_.reset();
     before_previous_.reset();
+    if (physics_) physics_->Reset();
   } else {
     before_previous_ = previous_;
     previous_ = result.parameters;
+    // The physics prior, for the body as measured; then this frame joins its window.
+    if (physics_options_ && measured_ && !physics_) {
+      physics_ = std::make_unique<PhysicsPrior>(model_, rig_, shape_, *physics_options_, world_up_, fps_);
+    }
+    if (physics_) {
+      physics_->Advance(result.parameters);
+      if (physics_->LatestContacts()) {
+        result.physics = physics_->LatestContacts();
+        result.contacts = result.physics->parts;
+        result.joint_torques = physics_->LatestJointTorques();
+      }
+    }
   }
   return result;
 }
 
 SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, const BodyModel& model, const Rig& rig,
                                  const TrackerOptions& options, int first_frame, int max_frames,
-                                 const fs::path& overlay_folder, const fs::path& masks_dir) {
+                                 const fs::path& overlay_folder, const fs::path& masks_dir,
+                                 const PhysicsOptions* physics) {
   if (!options.Check()) throw InputError("track: invalid tracker options (see above)");
   const fs::path masks = masks_dir.empty() ? sequence / "masks" : masks_dir;
   const auto start = std::chrono::steady_clock::now();
@@ -267,6 +318,7 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
 
   const BodyShape shape = BodyShape::Mean(model);
   Tracker tracker(model, rig, shape, options, info.world_up);
+  if (physics != nullptr) tracker.EnablePhysics(*physics, info.fps);
   SequenceTrackStats stats;
   nlohmann::json failed = nlohmann::json::array();
   Progress progress("track", "frames", last - first_frame);
@@ -314,6 +366,10 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
     json["fit"] = {{"status", tracked.status},        {"cost", tracked.cost},
                    {"iterations", tracked.iterations}, {"views", tracked.views},
                    {"initialised", tracked.initialised}, {"silhouette_iou", tracked.silhouette_iou}};
+    if (!tracked.contacts.empty()) json["contacts"] = tracked.contacts;
+    if (physics != nullptr && physics->write_dynamics && tracked.physics && tracker.Physics() != nullptr) {
+      json["dynamics"] = DynamicsJson(model, rig, *tracker.Physics(), *tracked.physics, tracked.joint_torques);
+    }
     WriteFileAtomically(out / "poses" / FrameFileName(frame, "json"), json.dump(1) + "\n");
     if (!overlay_folder.empty()) {
       std::vector<cv::Mat> tiles;
@@ -355,7 +411,7 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
   for (int bone = 0; bone < model.NumBones(); ++bone) lengths[model.Tree().Name(bone)] = measured.bone_lengths_m[bone];
   nlohmann::json cameras_used = nlohmann::json::array();
   for (int c : cameras) cameras_used.push_back(full.cameras[c].name);
-  const nlohmann::json summary = {
+  nlohmann::json summary = {
       {"sequence", sequence.string()},
       {"model", model.Name()},
       {"fps", info.fps},
@@ -373,6 +429,11 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
                                 {"silhouette_iou", stats.iou_ms}, {"write", stats.write_ms}}},
       {"seconds", stats.seconds},
       {"failed_frames", failed}};
+  if (physics != nullptr) {
+    summary["physics"] = {{"enabled", true},
+                          {"contacts_lag_frames", 1},
+                          {"total_mass_kg", tracker.Physics() != nullptr ? tracker.Physics()->Body().total_mass_kg : 0.0}};
+  }
   WriteFileAtomically(out / "summary.json", summary.dump(1) + "\n");
   return stats;
 }

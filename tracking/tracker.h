@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -16,6 +17,7 @@
 #include "model/body_model.h"
 #include "model/mesh_io.h"
 #include "model/rig.h"
+#include "tracking/physics_prior.h"
 #include "tracking/pose_fitter.h"
 #include "tracking/silhouette_view.h"
 #include "tracking/tracker_options.h"
@@ -35,6 +37,12 @@ struct TrackedFrame {
   std::vector<double> silhouette_iou;  // per view used, in the given order
   std::vector<cv::Mat> model_masks;    // the fitted model's silhouette per view used
   double solve_ms = 0;
+  // With the physics prior: the contacts by body part ("LeftFoot", ...) inferred at the frame
+  // before this one (the window's middle: one frame of lag), with their forces, and the joint
+  // torques there (τ entries 6.., rig layout). Empty without the prior or before its window.
+  std::map<std::string, bool> contacts;
+  std::optional<ContactFrame> physics;
+  Eigen::VectorXd joint_torques;
 };
 
 class Tracker {
@@ -44,6 +52,12 @@ class Tracker {
 
   // Tracks one frame from its views (empty ones are skipped).
   TrackedFrame Track(int frame, const std::vector<SilhouetteView>& views);
+
+  // Adds the physics prior (tracking/physics_prior.h) to every frame tracked from the one
+  // before; it is built for the body once its size is measured. `fps` is the sequence's.
+  void EnablePhysics(const PhysicsOptions& options, double fps);
+  // The prior, once built; nullptr otherwise.
+  const PhysicsPrior* Physics() const { return physics_.get(); }
 
   // The body being tracked (its bone lengths change once, when the size is measured).
   const BodyShape& Shape() const { return shape_; }
@@ -73,6 +87,9 @@ class Tracker {
   std::unique_ptr<PoseFitter> fitter_;
   Mesh mesh_;
   std::optional<Eigen::VectorXd> previous_, before_previous_;
+  std::optional<PhysicsOptions> physics_options_;
+  double fps_ = 30;
+  std::unique_ptr<PhysicsPrior> physics_;
 };
 
 struct SequenceTrackStats {
@@ -91,12 +108,14 @@ struct SequenceTrackStats {
 // sequence's masks/; `mocap silhouettes` makes them from video) into `out`: poses/<frame>.json
 // written atomically as each frame is done, then summary.json. A camera whose masks are slightly
 // smaller than its calibrated image (or uniformly scaled) is resampled to them
-// (capture/calibration_check.h). With `overlay_folder`, a PNG per frame shows every view's
+// (capture/calibration_check.h). With `physics`, the physics prior joins the fit and each frame
+// gains "contacts" (and "dynamics": joint torques and contact forces, when physics->write_dynamics).
+// With `overlay_folder`, a PNG per frame shows every view's
 // silhouette (grey) with the fitted model's outline (red). Throws InputError naming the folder
 // when it has no calibration or masks.
 SequenceTrackStats TrackSequence(const std::filesystem::path& sequence, const std::filesystem::path& out,
                                  const BodyModel& model, const Rig& rig, const TrackerOptions& options,
                                  int first_frame, int max_frames, const std::filesystem::path& overlay_folder = {},
-                                 const std::filesystem::path& masks_dir = {});
+                                 const std::filesystem::path& masks_dir = {}, const PhysicsOptions* physics = nullptr);
 
 }  // namespace mocap
