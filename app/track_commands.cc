@@ -3,10 +3,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "core/error.h"
 #include "core/log.h"
 #include "model/rig.h"
+#include "tracking/physics_options.h"
 #include "tracking/tracker.h"
 
 namespace mocap::app {
@@ -24,6 +26,9 @@ CommandRunner DefineTrack(CLI::App* command) {
     int frames = 0;
     std::string overlay;
     std::string masks;
+    bool physics = false;
+    std::string physics_config;
+    bool physics_dynamics = false;
   };
   auto options = std::make_shared<Options>();
   command->add_option("SEQ", options->sequence, "Sequence folder (calibration.toml, masks/<camera>/)")->required();
@@ -34,13 +39,21 @@ CommandRunner DefineTrack(CLI::App* command) {
   command->add_option("--first", options->first, "First frame")->capture_default_str();
   command->add_option("--frames", options->frames, "Number of frames (0: all)")->capture_default_str();
   command->add_option("--masks", options->masks, "Masks folder <masks>/<camera>/<frame>.png (default: SEQ/masks)");
+  command->add_flag("--physics", options->physics,
+                    "Add the physics prior: contacts from the motion, root residual, joint torques, no-slip");
+  command->add_option("--physics-config", options->physics_config,
+                      "Physics settings (default: configs/physics.json); implies --physics");
+  command->add_flag("--physics-dynamics", options->physics_dynamics,
+                    "Also write each frame's joint torques and contact forces; implies --physics");
   command->add_option("--overlay", options->overlay, "Write a PNG per frame: silhouettes with the fitted model's outline");
   command->footer(
       "Fits the body model to every frame's silhouettes (masks/, or those of mocap silhouettes), finding the\n"
       "person on the first frame without an initial pose, and writes one JSON per frame as it goes.\n"
-      "Not yet: bone-length and shape estimation (the model's mean body is scaled as a whole), live\n"
-      "cameras, the physics prior.\n"
+      "With --physics each frame also has \"contacts\" (feet and hands, inferred from the motion with one frame\n"
+      "of lag) and the fit includes the physics prior (tracking/physics_prior.h, weights in configs/physics.json).\n"
+      "Not yet: bone-length and shape estimation (the model's mean body is scaled as a whole), live cameras.\n"
       "Example: mocap track out/walk_ring6 --out out/walk_ring6_track\n"
+      "         mocap track out/walk_ring6 --out out/walk_ring6_physics --physics\n"
       "         mocap track data/pose2sim/balancing --masks out/balancing_masks --out out/balancing_track");
   return [options]() {
     if (options->first < 0 || options->frames < 0) throw InputError("--first and --frames must not be negative");
@@ -49,9 +62,16 @@ CommandRunner DefineTrack(CLI::App* command) {
     const TrackerOptions tracker_options = ReadTrackerOptions(config);
     const fs::path rig_path = options->rig.empty() ? fs::path(ConfigDir()) / "rigs" / "cmu_mb.json" : fs::path(options->rig);
     const Rig rig(model, ReadRigConfig(rig_path));
+    std::optional<PhysicsOptions> physics;
+    if (options->physics || !options->physics_config.empty() || options->physics_dynamics) {
+      const fs::path physics_path =
+          options->physics_config.empty() ? fs::path(ConfigDir()) / "physics.json" : fs::path(options->physics_config);
+      physics = ReadPhysicsOptions(physics_path);
+      physics->write_dynamics = physics->write_dynamics || options->physics_dynamics;
+    }
     const SequenceTrackStats stats =
         TrackSequence(options->sequence, options->out, model, rig, tracker_options, options->first, options->frames, options->overlay,
-                      options->masks);
+                      options->masks, physics ? &*physics : nullptr);
     std::printf("%s: %d frames tracked of %d (%d lost, %d without silhouette) in %.1f s\n", options->out.c_str(),
                 stats.tracked, stats.frames, stats.lost, stats.without_silhouette, stats.seconds);
     std::printf("  per frame: masks and distance transforms %.1f ms, solve %.1f ms, IoU check %.1f ms, write %.1f ms\n",
