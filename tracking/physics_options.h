@@ -14,16 +14,18 @@ namespace mocap {
 // its cost is weight x ½ Σ rows², next to the silhouette terms' pixels.
 struct PhysicsPriorOptions {
   // The root's generalised force no contact explains.
-  double root_weight = 20;
+  double root_weight = 200;
   // Joint torque magnitude.
-  double torque_weight = 1;
+  double torque_weight = 10;
   // Change of the joint torques from one frame to the next.
-  double torque_smoothness_weight = 2;
+  double torque_smoothness_weight = 200;
   // Slide of an active contact point between frames.
   double no_slip_weight = 4;
   // Cauchy scale of the dynamics rows (root, torque, smoothness together), in their units: a
   // frame whose contacts are wrong pulls with bounded force. 0 turns the robust loss off.
-  double dynamics_loss_scale = 1;
+  // The defaults were picked on walk_ring6_mean_noisy from five settings (README, "The physics
+  // prior"); ten times stronger dynamics weights made the track worse.
+  double dynamics_loss_scale = 10;
   bool Check() const;  // logs each violated constraint and returns false
 };
 

@@ -9,7 +9,7 @@ namespace mocap {
 namespace {
 
 // Derivatives in chunks of this many parameters per pass (Ceres' dynamic autodiff stride).
-constexpr int kStride = 10;
+constexpr int kStride = 70;
 
 // A slide of one centimetre is one unit of the no-slip rows.
 constexpr double kSlideUnitM = 0.01;
