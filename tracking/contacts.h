@@ -100,7 +100,8 @@ std::vector<Eigen::Vector3d> FitContactForces(const std::vector<Eigen::Vector3d>
 // Contact inference along a trajectory, one frame at a time, with hysteresis.
 class ContactEstimator {
  public:
-  // `fps` is the frame rate of the coordinates passed to Update().
+  // `fps` is the frame rate of the coordinates passed to Update(); `body` must outlive the
+  // estimator.
   ContactEstimator(const ArticulatedBody& body, std::vector<ContactCandidate> candidates, const ContactOptions& options,
                    const Eigen::Vector3d& world_up, double fps);
 

@@ -90,6 +90,9 @@ class PhysicsPrior {
  public:
   PhysicsPrior(const BodyModel& model, const Rig& rig, const BodyShape& shape, const PhysicsOptions& options,
                const Eigen::Vector3d& world_up, double fps);
+  // The estimator refers to the body held here: not copyable.
+  PhysicsPrior(const PhysicsPrior&) = delete;
+  PhysicsPrior& operator=(const PhysicsPrior&) = delete;
 
   // Adds the terms on `current` (rig.NumParameters() values) to `problem` once two final frames
   // are known; before that it adds nothing and returns false. The contact forces it adds are
