@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "core/log.h"
 #include "model/rig.h"
-#include "tracking/tracker.h"
+#include "tracking/track_sequence.h"
 
 namespace mocap::app {
 
@@ -37,9 +37,10 @@ CommandRunner DefineTrack(CLI::App* command) {
   command->add_option("--overlay", options->overlay, "Write a PNG per frame: silhouettes with the fitted model's outline");
   command->footer(
       "Fits the body model to every frame's silhouettes (masks/, or those of mocap silhouettes), finding the\n"
-      "person on the first frame without an initial pose, and writes one JSON per frame as it goes.\n"
-      "Not yet: bone-length and shape estimation (the model's mean body is scaled as a whole), live\n"
-      "cameras, the physics prior.\n"
+      "person on the first frame without an initial pose. The first window_frames frames (configs/tracker.json)\n"
+      "are tracked from two headings and the better kept; bone lengths and shape are fitted over them, and\n"
+      "they are written together; then one JSON per frame as it goes.\n"
+      "Not yet: live cameras (--device), the physics prior; the speed target (see the README).\n"
       "Example: mocap track out/walk_ring6 --out out/walk_ring6_track\n"
       "         mocap track data/pose2sim/balancing --masks out/balancing_masks --out out/balancing_track");
   return [options]() {

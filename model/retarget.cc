@@ -45,6 +45,11 @@ RetargetSkeleton RetargetSkeletonOf(const BodyModel& model, const BodyShape& sha
   skeleton.bone_names = model.Tree().Names();
   skeleton.parents = model.Tree().Parents();
   skeleton.source_joints = skeleton.bone_names;
+  // The hip offsets are rigid parts of the pelvis: aligning them with the source's (CMU's point
+  // steeply down) would move the subject's hip joints 2-3 cm inwards and bend the pelvis skin.
+  for (std::string& joint : skeleton.source_joints) {
+    if (joint == "LHipJoint" || joint == "RHipJoint") joint.clear();
+  }
   skeleton.heads_m.resize(3, model.NumBones());
   skeleton.tails_m.resize(3, model.NumBones());
   for (int bone = 0; bone < model.NumBones(); ++bone) {

@@ -39,7 +39,8 @@ struct RetargetSkeleton {
 };
 
 // The target skeleton of a body model (bone heads and tails for its mean lengths) following the
-// source joints of the same names.
+// source joints of the same names, except the hip offsets (LHipJoint, RHipJoint), which keep
+// their rest orientation in the pelvis.
 RetargetSkeleton RetargetSkeletonOf(const BodyModel& model, const BodyShape& shape);
 
 struct RetargetedMotion {

@@ -44,6 +44,7 @@ mocap_add_test(capture bundle_adjustment_test LIBS mocap_capture)
 
 mocap_add_test(tracking evaluation_test LIBS mocap_tracking)
 mocap_add_test(tracking tracker_test LIBS mocap_tracking)
+mocap_add_test(tracking body_fitter_test LIBS mocap_tracking)
 mocap_add_test(tracking export_test LIBS mocap_tracking TinyGLTF::TinyGLTF opencv_videoio)
 
 mocap_add_test(e2e configs_test LIBS mocap_tracking)

@@ -8,8 +8,11 @@ add_library(mocap_tracking
   export_track.cc
   export_trc.cc
   overlay.cc
+  body_fitter.cc
   pose_fitter.cc
+  silhouette_terms.cc
   silhouette_view.cc
+  track_sequence.cc
   tracker.cc
   tracker_options.cc
   track_plots.cc

@@ -1,20 +1,14 @@
 // One frame's pose from multi-view silhouettes: a Ceres problem over the rig's parameters
-// (root translation and rotation, joint rotations within their limits) with two silhouette
-// terms per view and a temporal prior:
-//   inside   — each sampled model point, projected, must fall inside the silhouette: its
-//              residual is the outside distance transform there (robust, Huber-like);
-//   coverage — each silhouette contour sample must be reached by the projected model: its
-//              residual is the offset to the nearest projected model point (optionally only
-//              points on the model's own outline in that view: normal nearly perpendicular to
-//              the viewing ray); correspondences refreshed between solves; robust, Cauchy-like;
-//   prior    — the parameters stay near a prediction (constant velocity), weighted per radian
-//              and per metre.
+// (root translation and rotation, joint rotations within their limits) with the silhouette
+// terms of silhouette_terms.h (inside and coverage, every view; coverage correspondences
+// refreshed between solves) and a temporal prior: the parameters stay near a prediction
+// (constant velocity), weighted per radian and per metre.
 // Bone lengths and shape are held fixed here (the body the fitter was made with).
 //
 // Derivatives are analytic and shared: one pass per parameter vector differentiates every
 // bone's skinning transform (central differences of forward kinematics, 2 passes per
-// parameter over 31 bones), chains them to every sampled point (3 x n per point), and each
-// residual block then only chains its own pixel derivative. Ceres applies the robust losses.
+// parameter over 31 bones) and chains them to every sampled point (3 x n per point); the
+// silhouette block then only chains each residual's pixel derivative.
 #pragma once
 
 #include <vector>

@@ -10,6 +10,10 @@
 
 namespace mocap {
 
+namespace {
+constexpr double kOutlineOffsetPx = 0.5;
+}  // namespace
+
 SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int contour_samples) : camera_(camera) {
   if (mask.type() != CV_8U || mask.cols != camera.intrinsics.width_px || mask.rows != camera.intrinsics.height_px) {
     throw std::invalid_argument("SilhouetteView: the mask must be CV_8U at the camera's size");
@@ -17,14 +21,10 @@ SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int co
   mask_ = mask > 127;
   area_px_ = cv::countNonZero(mask_);
   // Exact everywhere: the tracker's inside term follows the gradient from far away too.
-  const cv::Mat distance = OutsideDistanceTransform(mask_, /*margin_px=*/-1);
-  distance_.resize(static_cast<size_t>(mask.rows) * mask.cols);
-  for (int y = 0; y < mask.rows; ++y) {
-    const float* row = distance.ptr<float>(y);
-    std::copy(row, row + mask.cols, distance_.begin() + static_cast<size_t>(y) * mask.cols);
-  }
-  grid_ = std::make_unique<ceres::Grid2D<double, 1>>(distance_.data(), 0, mask.rows, 0, mask.cols);
-  interpolator_ = std::make_unique<ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>>(*grid_);
+  distance_ = OutsideDistanceTransform(mask_, /*margin_px=*/-1);
+  if (!distance_.isContinuous()) distance_ = distance_.clone();
+  grid_ = std::make_unique<ceres::Grid2D<float, 1>>(distance_.ptr<float>(), 0, mask.rows, 0, mask.cols);
+  interpolator_ = std::make_unique<ceres::BiCubicInterpolator<ceres::Grid2D<float, 1>>>(*grid_);
 
   if (area_px_ == 0 || contour_samples <= 0) return;
   std::vector<std::vector<cv::Point>> contours;
@@ -35,9 +35,14 @@ SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int co
   double next = 0;
   size_t index = 0;
   for (const auto& contour : contours) {
-    for (const cv::Point& point : contour) {
+    const int size = static_cast<int>(contour.size());
+    for (int k = 0; k < size; ++k) {
       if (static_cast<double>(index++) >= next) {
-        samples_.emplace_back(point.x, point.y);
+        samples_.emplace_back(contour[k].x, contour[k].y);
+        // The outline's normal from its tangent over a few pixels either side.
+        const cv::Point tangent = contour[(k + 3) % size] - contour[(k - 3 + 3 * size) % size];
+        const Eigen::Vector2d normal(-tangent.y, tangent.x);
+        normals_.push_back(normal.norm() > 0 ? Eigen::Vector2d(normal.normalized()) : Eigen::Vector2d::UnitX());
         next += step;
       }
     }
@@ -52,6 +57,10 @@ double SilhouetteView::OutsideDistance(double x, double y, double* d_dx, double*
   // Inside the image the interpolated field's gradient (zero where it is clamped at 0); beyond
   // it, the gradient of the distance to the border.
   double gx = clamped_x == x ? d_column : 0, gy = clamped_y == y ? d_row : 0;
+  // The outline lies half a pixel beyond the last covered pixel centre (a rasterised pixel is
+  // covered when its centre is inside): distances count from there, so a point exactly on the
+  // true outline costs nothing and the inside term does not shrink the body.
+  value -= kOutlineOffsetPx;
   if (value < 0) value = 0, gx = clamped_x == x ? 0 : gx, gy = clamped_y == y ? 0 : gy;
   const double ex = x - clamped_x, ey = y - clamped_y, beyond = std::hypot(ex, ey);
   if (beyond > 0) {

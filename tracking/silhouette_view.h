@@ -25,8 +25,11 @@ class SilhouetteView {
   bool Empty() const { return area_px_ == 0; }
   int AreaPx() const { return area_px_; }
   const std::vector<Eigen::Vector2d>& ContourSamples() const { return samples_; }
+  // The outline's unit normal at each contour sample (either sign).
+  const std::vector<Eigen::Vector2d>& ContourNormals() const { return normals_; }
 
-  // Distance in pixels from image point (x, y) to the silhouette: 0 inside, growing outside;
+  // Distance in pixels from image point (x, y) to the silhouette's outline (half a pixel beyond
+  // its outermost pixel centres): 0 inside, growing outside;
   // beyond the image, the distance at the border plus the distance to the border.
   // With its gradient (d/dx, d/dy) when the pointers are not null.
   double OutsideDistance(double x, double y, double* d_dx = nullptr, double* d_dy = nullptr) const;
@@ -35,10 +38,11 @@ class SilhouetteView {
   Camera camera_;
   cv::Mat mask_;
   int area_px_ = 0;
-  std::vector<double> distance_;  // row-major, the camera's size
-  std::unique_ptr<ceres::Grid2D<double, 1>> grid_;
-  std::unique_ptr<ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>> interpolator_;
+  cv::Mat distance_;  // CV_32F, continuous, the camera's size
+  std::unique_ptr<ceres::Grid2D<float, 1>> grid_;
+  std::unique_ptr<ceres::BiCubicInterpolator<ceres::Grid2D<float, 1>>> interpolator_;
   std::vector<Eigen::Vector2d> samples_;
+  std::vector<Eigen::Vector2d> normals_;
 };
 
 }  // namespace mocap

@@ -4,32 +4,21 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <map>
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "capture/calibration_check.h"
 #include "capture/camera_rig.h"
-#include "capture/image_util.h"
 #include "capture/mask_noise.h"
 #include "capture/mesh_render.h"
-#include "capture/sequence.h"
-#include "core/error.h"
-#include "core/file_util.h"
-#include "core/log.h"
-#include "core/parallel.h"
 #include "core/progress.h"
 #include "core/rotation.h"
 #include "model/body_state.h"
 #include "model/pose_io.h"
+#include "tracking/body_fitter.h"
 
 namespace mocap {
-
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -39,6 +28,14 @@ std::vector<const SilhouetteView*> Usable(const std::vector<SilhouetteView>& vie
     if (!view.Empty()) usable.push_back(&view);
   }
   return usable;
+}
+
+// The direction the body faces in the world, in the plane across `up`.
+Eigen::Vector3d Facing(const BodyModel& model, const Eigen::VectorXd& parameters, const Eigen::Vector3d& up) {
+  const Eigen::Vector3d root_rotation = parameters.segment<3>(3);
+  const Eigen::Vector3d forward = AxisAngleToQuaternion(root_rotation) * model.Data().forward_in_model;
+  const Eigen::Vector3d across = forward - forward.dot(up) * up;
+  return across.norm() > 1e-9 ? Eigen::Vector3d(across.normalized()) : Eigen::Vector3d::Zero();
 }
 
 }  // namespace
@@ -70,7 +67,7 @@ std::vector<double> Tracker::SilhouetteIoU(const Eigen::VectorXd& parameters, co
   return iou;
 }
 
-Eigen::VectorXd Tracker::Initialise(const std::vector<const SilhouetteView*>& views, double* cost, int* iterations) const {
+std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const SilhouetteView*>& views, int* iterations) const {
   // Where the silhouettes' centroid rays meet.
   std::vector<Eigen::Vector3d> centres, rays;
   for (const SilhouetteView* view : views) {
@@ -104,28 +101,32 @@ Eigen::VectorXd Tracker::Initialise(const std::vector<const SilhouetteView*>& vi
       }
     }
   }
-  Eigen::VectorXd best;
-  *cost = std::numeric_limits<double>::infinity();
+  std::vector<PoseFitResult> fits;
   *iterations = 0;
   for (int h = 0; h < options_.heading_candidates; ++h) {
     const double heading = 2 * M_PI * h / options_.heading_candidates;
     for (Pose pose : starts) {
       pose.root_rotation_rad = QuaternionToAxisAngle(Eigen::Quaterniond(Eigen::AngleAxisd(heading, world_up_)) * upright);
       const Eigen::VectorXd start = rig_.FromPose(pose);
-      const PoseFitResult fit = fitter_->Fit(views, start, start, 0.0, options_.init_iterations);
-      *iterations += fit.iterations;
-      if (fit.cost < *cost) {
-        *cost = fit.cost;
-        best = fit.parameters;
-      }
+      fits.push_back(fitter_->Fit(views, start, start, 0.0, options_.init_iterations));
+      *iterations += fits.back().iterations;
     }
   }
-  return best;
+  std::sort(fits.begin(), fits.end(), [](const PoseFitResult& a, const PoseFitResult& b) { return a.cost < b.cost; });
+  std::vector<PoseFitResult> kept = {fits.front()};
+  const Eigen::Vector3d facing = Facing(model_, fits.front().parameters, world_up_);
+  for (const PoseFitResult& fit : fits) {
+    if (Facing(model_, fit.parameters, world_up_).dot(facing) < 0) {
+      kept.push_back(fit);
+      break;
+    }
+  }
+  return kept;
 }
 
 Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
                                       int* iterations) {
-  measured_ = true;
+  scaled_ = true;
   if (options_.scale_range <= 0) return parameters;
   const int count = options_.scale_candidates;
   std::vector<double> scales(count), costs(count);
@@ -159,45 +160,27 @@ Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& 
   return fit.parameters;
 }
 
-TrackedFrame Tracker::Track(int frame, const std::vector<SilhouetteView>& views) {
+Eigen::VectorXd Tracker::Predict(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous) const {
+  if (before_previous == nullptr) return previous;
+  return previous + options_.velocity_damping * (previous - *before_previous);
+}
+
+TrackedFrame Tracker::Finalise(int frame, const std::vector<SilhouetteView>& views, const Eigen::VectorXd& parameters,
+                               double cost, int iterations, double solve_ms, bool initialised) {
   TrackedFrame result;
   result.frame = frame;
+  for (const SilhouetteView& view : views) result.view_masks.push_back(view.Mask());
   const std::vector<const SilhouetteView*> usable = Usable(views);
   result.views = static_cast<int>(usable.size());
+  result.parameters = parameters;
+  result.pose = rig_.ToPose(parameters);
+  result.cost = cost;
+  result.iterations = iterations;
+  result.solve_ms = solve_ms;
+  result.initialised = initialised;
   const auto start = std::chrono::steady_clock::now();
-  if (usable.empty()) {
-    result.status = "no silhouette";
-    before_previous_.reset();
-    if (previous_) {
-      result.parameters = *previous_;
-      result.pose = rig_.ToPose(*previous_);
-    }
-    return result;
-  }
-  if (!previous_) {
-    double cost = 0;
-    int iterations = 0;
-    const Eigen::VectorXd found = Initialise(usable, &cost, &iterations);
-    PoseFitResult fit = fitter_->Fit(usable, found, found, 0.0, options_.max_iterations);
-    result.iterations = iterations + fit.iterations;
-    if (!measured_) {
-      fit.parameters = MeasureScale(usable, fit.parameters, &result.iterations);
-      fit.cost = fitter_->Cost(usable, fit.parameters);
-    }
-    result.parameters = fit.parameters;
-    result.cost = fit.cost;
-    result.initialised = true;
-  } else {
-    Eigen::VectorXd prediction = *previous_;
-    if (before_previous_) prediction += options_.velocity_damping * (*previous_ - *before_previous_);
-    const PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations);
-    result.parameters = fit.parameters;
-    result.cost = fit.cost;
-    result.iterations = fit.iterations;
-  }
-  result.solve_ms = MillisecondsSince(start);
-  result.pose = rig_.ToPose(result.parameters);
-  result.silhouette_iou = SilhouetteIoU(result.parameters, usable, &result.model_masks);
+  result.silhouette_iou = SilhouetteIoU(parameters, usable, &result.model_masks);
+  result.iou_ms = MillisecondsSince(start);
   double mean_iou = 0;
   for (double iou : result.silhouette_iou) mean_iou += iou / static_cast<double>(result.silhouette_iou.size());
   if (mean_iou < options_.lost_iou) {
@@ -206,175 +189,125 @@ TrackedFrame Tracker::Track(int frame, const std::vector<SilhouetteView>& views)
     before_previous_.reset();
   } else {
     before_previous_ = previous_;
-    previous_ = result.parameters;
+    previous_ = parameters;
   }
   return result;
 }
 
-SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, const BodyModel& model, const Rig& rig,
-                                 const TrackerOptions& options, int first_frame, int max_frames,
-                                 const fs::path& overlay_folder, const fs::path& masks_dir) {
-  if (!options.Check()) throw InputError("track: invalid tracker options (see above)");
-  const fs::path masks = masks_dir.empty() ? sequence / "masks" : masks_dir;
+void Tracker::StartWindow(int frame, std::vector<SilhouetteView> views) {
   const auto start = std::chrono::steady_clock::now();
-  const fs::path calibration_path = sequence / "calibration.toml";
-  if (!fs::exists(calibration_path)) throw InputError(sequence.string() + ": no calibration.toml");
-  const Calibration calibrated = ReadCalibrationToml(calibration_path);
-  const SequenceInfo info = ReadSequenceInfo(sequence);
-
-  // The cameras with masks.
-  std::vector<int> cameras;
-  std::map<std::string, ImageSize> mask_sizes;
-  for (size_t c = 0; c < calibrated.cameras.size(); ++c) {
-    const std::string& name = calibrated.cameras[c].name;
-    if (fs::is_directory(masks / name)) {
-      cameras.push_back(static_cast<int>(c));
-      for (const fs::directory_entry& entry : fs::directory_iterator(masks / name)) {
-        if (entry.path().extension() != ".png") continue;
-        const cv::Mat first = cv::imread(entry.path().string(), cv::IMREAD_GRAYSCALE);
-        if (!first.empty()) mask_sizes[name] = ImageSize{first.cols, first.rows};
-        break;
-      }
-    } else {
-      spdlog::warn("{}: camera {} has no {}/ folder; it is left out", sequence.string(), name, (masks / name).string());
+  const std::vector<const SilhouetteView*> usable = Usable(views);
+  int iterations = 0;
+  std::vector<PoseFitResult> found = Initialise(usable, &iterations);
+  if (!scaled_) {
+    found.front().parameters = MeasureScale(usable, found.front().parameters, &iterations);
+    // The other heading refitted with the measured body.
+    for (size_t k = 1; k < found.size(); ++k) {
+      found[k] = fitter_->Fit(usable, found[k].parameters, found[k].parameters, 0.0, options_.max_iterations);
+      iterations += found[k].iterations;
     }
   }
-  if (fs::is_directory(masks)) {
-    for (const fs::directory_entry& entry : fs::directory_iterator(masks)) {
-      if (entry.is_directory() && calibrated.Find(entry.path().filename().string()) == nullptr) {
-        spdlog::warn("{}: {} matches no camera of the calibration; it is left out", sequence.string(),
-                     entry.path().string());
-      }
-    }
+  hypotheses_.clear();
+  for (PoseFitResult& fit : found) {
+    const PoseFitResult refined = fitter_->Fit(usable, fit.parameters, fit.parameters, 0.0, options_.max_iterations);
+    Hypothesis hypothesis;
+    hypothesis.parameters.push_back(refined.parameters);
+    hypothesis.costs.push_back(refined.cost);
+    hypothesis.iterations.push_back(iterations + refined.iterations);
+    hypothesis.total_cost = refined.cost;
+    hypotheses_.push_back(std::move(hypothesis));
   }
-  if (cameras.empty()) {
-    throw InputError(sequence.string() + ": no " + masks.string() +
-                     "/<camera>/ folder for any calibrated camera (mocap silhouettes makes them from video)");
-  }
-  // Masks made from slightly smaller videos: the calibration resampled to them.
-  const std::vector<ImageSizeMismatch> mismatches = CheckImageSizes(calibrated, mask_sizes);
-  for (const ImageSizeMismatch& mismatch : mismatches) spdlog::warn("{}", mismatch.explanation);
-  const Calibration full = ApplyImageSizeDecisions(calibrated, mismatches);
-  const Calibration working = ScaleCalibration(full, options.working_scale);
-  int num_frames = info.num_frames;
-  if (num_frames == 0) {
-    for (const fs::directory_entry& entry : fs::directory_iterator(masks / full.cameras[cameras[0]].name)) {
-      if (entry.path().extension() == ".png") num_frames = std::max(num_frames, std::stoi(entry.path().stem().string()) + 1);
-    }
-  }
-  const int last = max_frames > 0 ? std::min(num_frames, first_frame + max_frames) : num_frames;
-  if (first_frame >= last) throw InputError(sequence.string() + ": no frames from " + std::to_string(first_frame));
-
-  const BodyShape shape = BodyShape::Mean(model);
-  Tracker tracker(model, rig, shape, options, info.world_up);
-  SequenceTrackStats stats;
-  nlohmann::json failed = nlohmann::json::array();
-  Progress progress("track", "frames", last - first_frame);
-  for (int frame = first_frame; frame < last; ++frame) {
-    auto stage = std::chrono::steady_clock::now();
-    std::vector<std::unique_ptr<SilhouetteView>> loaded(cameras.size());
-    std::vector<std::string> problems(cameras.size());
-    ParallelFor(static_cast<int>(cameras.size()), options.threads, [&](int i) {
-      const Camera& camera = full.cameras[cameras[i]];
-      const fs::path path = MaskFile(masks, camera.name, frame);
-      cv::Mat mask = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
-      if (mask.empty()) {
-        problems[i] = path.string() + ": missing or unreadable";
-        mask = cv::Mat(working.cameras[cameras[i]].intrinsics.height_px, working.cameras[cameras[i]].intrinsics.width_px, CV_8U, cv::Scalar(0));
-      } else if (mask.cols != camera.intrinsics.width_px || mask.rows != camera.intrinsics.height_px) {
-        problems[i] = path.string() + ": " + std::to_string(mask.cols) + "x" + std::to_string(mask.rows) +
-                      ", the calibration says " + std::to_string(camera.intrinsics.width_px) + "x" +
-                      std::to_string(camera.intrinsics.height_px);
-        mask = cv::Mat(working.cameras[cameras[i]].intrinsics.height_px, working.cameras[cameras[i]].intrinsics.width_px, CV_8U, cv::Scalar(0));
-      } else {
-        const Camera& small = working.cameras[cameras[i]];
-        cv::resize(mask, mask, cv::Size(small.intrinsics.width_px, small.intrinsics.height_px), 0, 0, cv::INTER_AREA);
-      }
-      loaded[i] = std::make_unique<SilhouetteView>(working.cameras[cameras[i]], mask, options.contour_samples);
-    });
-    std::vector<SilhouetteView> views;
-    for (auto& view : loaded) views.push_back(std::move(*view));
-    for (const std::string& problem : problems) {
-      if (!problem.empty()) spdlog::warn("frame {}: {} (view left out)", frame, problem);
-    }
-    stats.read_ms += MillisecondsSince(stage);
-
-    stage = std::chrono::steady_clock::now();
-    const TrackedFrame tracked = tracker.Track(frame, views);
-    stats.solve_ms += tracked.solve_ms;
-    stats.iou_ms += MillisecondsSince(stage) - tracked.solve_ms;
-
-    stage = std::chrono::steady_clock::now();
-    nlohmann::json json;
-    if (tracked.parameters.size() > 0) {
-      json = FramePoseJson(model, FramePose{frame, frame / info.fps, tracker.Shape(), tracked.pose});
-    } else {
-      json = {{"frame", frame}, {"time_s", frame / info.fps}, {"units", "m"}};
-    }
-    json["fit"] = {{"status", tracked.status},        {"cost", tracked.cost},
-                   {"iterations", tracked.iterations}, {"views", tracked.views},
-                   {"initialised", tracked.initialised}, {"silhouette_iou", tracked.silhouette_iou}};
-    WriteFileAtomically(out / "poses" / FrameFileName(frame, "json"), json.dump(1) + "\n");
-    if (!overlay_folder.empty()) {
-      std::vector<cv::Mat> tiles;
-      std::vector<std::string> labels;
-      size_t used = 0;
-      for (size_t i = 0; i < views.size(); ++i) {
-        cv::Mat tile;
-        cv::cvtColor(views[i].Mask() / 2 + 40, tile, cv::COLOR_GRAY2BGR);
-        if (!views[i].Empty() && used < tracked.model_masks.size()) {
-          std::vector<std::vector<cv::Point>> contours;
-          cv::findContours(tracked.model_masks[used++].clone(), contours, cv::RETR_LIST, cv::CHAIN_APPROX_SIMPLE);
-          cv::drawContours(tile, contours, -1, cv::Scalar(40, 40, 240), 1, cv::LINE_AA);
-        }
-        tiles.push_back(tile);
-        labels.push_back(full.cameras[cameras[i]].name);
-      }
-      WritePng(TileImages(tiles, static_cast<int>(tiles.size()), labels), overlay_folder / FrameFileName(frame, "png"));
-    }
-    stats.write_ms += MillisecondsSince(stage);
-    ++stats.frames;
-    if (tracked.status == "ok") {
-      ++stats.tracked;
-    } else {
-      failed.push_back({{"frame", frame}, {"status", tracked.status}});
-      (tracked.status == "lost" ? stats.lost : stats.without_silhouette)++;
-    }
-    progress.Advance(1);
-  }
-  progress.Finish();
-  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double per_frame = 1.0 / std::max(1, stats.frames);
-  stats.read_ms *= per_frame;
-  stats.solve_ms *= per_frame;
-  stats.iou_ms *= per_frame;
-  stats.write_ms *= per_frame;
-
-  nlohmann::json lengths = nlohmann::json::object();
-  const BodyShape& measured = tracker.Shape();
-  for (int bone = 0; bone < model.NumBones(); ++bone) lengths[model.Tree().Name(bone)] = measured.bone_lengths_m[bone];
-  nlohmann::json cameras_used = nlohmann::json::array();
-  for (int c : cameras) cameras_used.push_back(full.cameras[c].name);
-  const nlohmann::json summary = {
-      {"sequence", sequence.string()},
-      {"model", model.Name()},
-      {"fps", info.fps},
-      {"frames", stats.frames},
-      {"tracked", stats.tracked},
-      {"cameras", cameras_used},
-      {"bone_lengths", lengths},
-      {"shape", std::vector<double>(measured.shape.data(), measured.shape.data() + measured.shape.size())},
-      {"body_estimation",
-       {{"bone_length_scale", tracker.MeasuredScale()},
-        {"method", "uniform scale of the model's mean bone lengths, measured on the first frame found; shape "
-                   "(beta) and per-bone lengths are not estimated yet"}}},
-      {"silhouettes", "precomputed masks (masks/)"},
-      {"timings_ms_per_frame", {{"read_masks_and_distance_transforms", stats.read_ms}, {"solve", stats.solve_ms},
-                                {"silhouette_iou", stats.iou_ms}, {"write", stats.write_ms}}},
-      {"seconds", stats.seconds},
-      {"failed_frames", failed}};
-  WriteFileAtomically(out / "summary.json", summary.dump(1) + "\n");
-  return stats;
+  held_.push_back(HeldFrame{frame, std::move(views), MillisecondsSince(start)});
 }
+
+void Tracker::ExtendWindow(int frame, std::vector<SilhouetteView> views) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<const SilhouetteView*> usable = Usable(views);
+  for (Hypothesis& hypothesis : hypotheses_) {
+    const size_t n = hypothesis.parameters.size();
+    const Eigen::VectorXd prediction = Predict(hypothesis.parameters[n - 1], n >= 2 ? &hypothesis.parameters[n - 2] : nullptr);
+    const PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations);
+    hypothesis.parameters.push_back(fit.parameters);
+    hypothesis.costs.push_back(fit.cost);
+    hypothesis.iterations.push_back(fit.iterations);
+    hypothesis.total_cost += fit.cost;
+  }
+  held_.push_back(HeldFrame{frame, std::move(views), MillisecondsSince(start)});
+}
+
+std::vector<TrackedFrame> Tracker::DecideWindow() {
+  std::vector<TrackedFrame> final_frames;
+  if (held_.empty()) return final_frames;
+  const auto start = std::chrono::steady_clock::now();
+  const auto best = std::min_element(hypotheses_.begin(), hypotheses_.end(),
+                                     [](const Hypothesis& a, const Hypothesis& b) { return a.total_cost < b.total_cost; });
+  Hypothesis chosen = *best;
+  if (!body_fitted_ && options_.body_frames > 0) {
+    // Frames spread evenly over the window, the first and the last included.
+    const int count = std::min<int>(options_.body_frames, static_cast<int>(held_.size()));
+    std::vector<int> picked;
+    for (int k = 0; k < count; ++k) {
+      picked.push_back(count == 1 ? 0 : static_cast<int>(std::lround(k * (held_.size() - 1.0) / (count - 1))));
+    }
+    std::vector<BodyFitFrame> frames;
+    for (int index : picked) frames.push_back(BodyFitFrame{Usable(held_[index].views), chosen.parameters[index]});
+    const BodyFitResult body = FitBody(model_, rig_, shape_, frames, options_);
+    shape_ = body.shape;
+    fitter_ = std::make_unique<PoseFitter>(model_, rig_, shape_, options_);
+    body_fitted_ = true;
+    for (size_t k = 0; k < picked.size(); ++k) chosen.parameters[picked[k]] = body.parameters[k];
+    chosen.iterations.back() += body.iterations;
+  }
+  // Every held frame refitted with the body, in order, pulled towards the chosen hypothesis.
+  previous_.reset();
+  before_previous_.reset();
+  const double decide_ms = MillisecondsSince(start);
+  for (size_t k = 0; k < held_.size(); ++k) {
+    const auto frame_start = std::chrono::steady_clock::now();
+    const std::vector<const SilhouetteView*> usable = Usable(held_[k].views);
+    const PoseFitResult fit = fitter_->Fit(usable, chosen.parameters[k], chosen.parameters[k], 1.0, options_.max_iterations);
+    const double solve_ms = held_[k].solve_ms + MillisecondsSince(frame_start) + (k + 1 == held_.size() ? decide_ms : 0);
+    final_frames.push_back(Finalise(held_[k].frame, held_[k].views, fit.parameters, fit.cost,
+                                    chosen.iterations[k] + fit.iterations, solve_ms, k == 0));
+  }
+  held_.clear();
+  hypotheses_.clear();
+  return final_frames;
+}
+
+std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> views) {
+  const std::vector<const SilhouetteView*> usable = Usable(views);
+  std::vector<TrackedFrame> final_frames;
+  if (usable.empty()) {
+    // Nothing to fit: an open window is decided with what it has, and the motion history ends.
+    final_frames = DecideWindow();
+    TrackedFrame empty;
+    empty.frame = frame;
+    empty.status = "no silhouette";
+    for (const SilhouetteView& view : views) empty.view_masks.push_back(view.Mask());
+    if (previous_) {
+      empty.parameters = *previous_;
+      empty.pose = rig_.ToPose(*previous_);
+    }
+    before_previous_.reset();
+    final_frames.push_back(std::move(empty));
+    return final_frames;
+  }
+  if (!held_.empty()) {
+    ExtendWindow(frame, std::move(views));
+  } else if (!previous_) {
+    StartWindow(frame, std::move(views));
+  } else {
+    const auto start = std::chrono::steady_clock::now();
+    const Eigen::VectorXd prediction = Predict(*previous_, before_previous_ ? &*before_previous_ : nullptr);
+    const PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations);
+    final_frames.push_back(Finalise(frame, views, fit.parameters, fit.cost, fit.iterations, MillisecondsSince(start), false));
+    return final_frames;
+  }
+  if (static_cast<int>(held_.size()) >= options_.window_frames) return DecideWindow();
+  return final_frames;
+}
+
+std::vector<TrackedFrame> Tracker::Finish() { return DecideWindow(); }
 
 }  // namespace mocap

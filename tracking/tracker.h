@@ -1,10 +1,20 @@
-// The tracker over a sequence: finds the person on the first frame from the silhouettes alone
-// (the rays through every view's silhouette centroid meet at the body; headings about the world's
-// up axis are tried and the best fit kept), then follows the motion frame by frame from a
-// constant-velocity prediction, and re-initialises after a frame it reports lost.
+// The tracker over a sequence of multi-view silhouettes.
+//
+// Finding the person: on the first frame with silhouettes, the rays through every view's
+// silhouette centroid meet at the body; headings about the world's up axis are tried and the
+// two best that face apart are kept (a standing body looks nearly the same from the front and
+// the back). The bone lengths are first scaled as a whole to fit that frame.
+//
+// The initial window: both hypotheses are followed for `window_frames` frames and the one with
+// the lower summed cost wins; the body (per-bone lengths ℓ and shape β, body_fitter.h) is then
+// fitted jointly with the poses of frames spread over the window, held fixed afterwards, and the
+// window's frames are refitted with it and become final together.
+//
+// Following the motion: each frame is fitted from a damped constant-velocity prediction; a frame
+// whose silhouette agreement collapses is reported lost and the person is found afresh (the
+// measured body is kept).
 #pragma once
 
-#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -12,7 +22,6 @@
 
 #include <Eigen/Core>
 
-#include "core/calibration.h"
 #include "model/body_model.h"
 #include "model/mesh_io.h"
 #include "model/rig.h"
@@ -25,16 +34,18 @@ namespace mocap {
 struct TrackedFrame {
   int frame = 0;
   Pose pose;
-  Eigen::VectorXd parameters;
+  Eigen::VectorXd parameters;  // empty when the frame has no pose (nothing tracked yet)
   // "ok", "lost" (silhouette agreement collapsed), "no silhouette" (no usable view).
   std::string status = "ok";
-  bool initialised = false;  // this frame started from the silhouettes alone
+  bool initialised = false;  // the person was found afresh on this frame
   double cost = 0;
   int iterations = 0;
   int views = 0;
   std::vector<double> silhouette_iou;  // per view used, in the given order
   std::vector<cv::Mat> model_masks;    // the fitted model's silhouette per view used
+  std::vector<cv::Mat> view_masks;     // every given view's mask, in the given order
   double solve_ms = 0;
+  double iou_ms = 0;
 };
 
 class Tracker {
@@ -42,13 +53,19 @@ class Tracker {
   Tracker(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options,
           const Eigen::Vector3d& world_up);
 
-  // Tracks one frame from its views (empty ones are skipped).
-  TrackedFrame Track(int frame, const std::vector<SilhouetteView>& views);
+  // Tracks one frame from its views (one per camera, same order every frame; empty ones are
+  // skipped) and returns the frames that became final, in frame order: none while an initial
+  // window is being decided, then the whole window; otherwise the frame itself.
+  std::vector<TrackedFrame> Track(int frame, std::vector<SilhouetteView> views);
+  // Makes the frames still held (a window cut short by the end of the sequence) final.
+  std::vector<TrackedFrame> Finish();
 
-  // The body being tracked (its bone lengths change once, when the size is measured).
+  // The body being tracked: the model's mean until measured.
   const BodyShape& Shape() const { return shape_; }
   // The uniform bone-length scale measured on the first frame found (1 until then).
   double MeasuredScale() const { return scale_; }
+  // Whether per-bone lengths and shape were fitted over a window (false: uniform scale only).
+  bool BodyFitted() const { return body_fitted_; }
 
   // IoU of the model's silhouette (all vertices, rasterised) with each view's mask; the model's
   // masks are returned through `model_masks` when not null.
@@ -56,11 +73,39 @@ class Tracker {
                                     std::vector<cv::Mat>* model_masks = nullptr);
 
  private:
-  Eigen::VectorXd Initialise(const std::vector<const SilhouetteView*>& views, double* cost, int* iterations) const;
+  // A frame waiting for its window to be decided.
+  struct HeldFrame {
+    int frame = 0;
+    std::vector<SilhouetteView> views;
+    double solve_ms = 0;
+  };
+  // One way the window may have gone: a pose per held frame.
+  struct Hypothesis {
+    std::vector<Eigen::VectorXd> parameters;
+    std::vector<double> costs;
+    std::vector<int> iterations;
+    double total_cost = 0;
+  };
+
+  // The best fit of the first frame and, when there is one, the best fit facing at least 90°
+  // away from it.
+  std::vector<PoseFitResult> Initialise(const std::vector<const SilhouetteView*>& views, int* iterations) const;
   // Picks the bone-length scale that fits `views` best from `parameters`; updates the body and
   // the fitter and returns the pose refitted with it.
   Eigen::VectorXd MeasureScale(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
                                int* iterations);
+  // The damped constant-velocity prediction from the last two poses (the last alone if one).
+  Eigen::VectorXd Predict(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous) const;
+  // Starts a window on a frame where the person is found.
+  void StartWindow(int frame, std::vector<SilhouetteView> views);
+  // Follows every hypothesis into the next held frame.
+  void ExtendWindow(int frame, std::vector<SilhouetteView> views);
+  // Chooses the hypothesis, fits the body, refits the held frames and makes them final.
+  std::vector<TrackedFrame> DecideWindow();
+  // The frame's final record: IoU against every used view, lost when it collapsed; updates the
+  // motion history.
+  TrackedFrame Finalise(int frame, const std::vector<SilhouetteView>& views, const Eigen::VectorXd& parameters,
+                        double cost, int iterations, double solve_ms, bool initialised);
 
   const BodyModel& model_;
   const Rig& rig_;
@@ -69,34 +114,13 @@ class Tracker {
   Eigen::Vector3d world_up_;
   BodyShape mean_shape_;
   double scale_ = 1.0;
-  bool measured_ = false;
+  bool scaled_ = false;
+  bool body_fitted_ = false;
   std::unique_ptr<PoseFitter> fitter_;
   Mesh mesh_;
   std::optional<Eigen::VectorXd> previous_, before_previous_;
+  std::vector<HeldFrame> held_;
+  std::vector<Hypothesis> hypotheses_;
 };
-
-struct SequenceTrackStats {
-  int frames = 0;
-  int tracked = 0;
-  int lost = 0;
-  int without_silhouette = 0;
-  double read_ms = 0;    // per frame: masks read and distance transforms
-  double solve_ms = 0;   // per frame: fitting
-  double iou_ms = 0;     // per frame: model silhouettes for the IoU check
-  double write_ms = 0;   // per frame: JSON
-  double seconds = 0;
-};
-
-// Tracks a sequence folder's masks (<masks_dir>/<camera>/<frame>.png, by default the
-// sequence's masks/; `mocap silhouettes` makes them from video) into `out`: poses/<frame>.json
-// written atomically as each frame is done, then summary.json. A camera whose masks are slightly
-// smaller than its calibrated image (or uniformly scaled) is resampled to them
-// (capture/calibration_check.h). With `overlay_folder`, a PNG per frame shows every view's
-// silhouette (grey) with the fitted model's outline (red). Throws InputError naming the folder
-// when it has no calibration or masks.
-SequenceTrackStats TrackSequence(const std::filesystem::path& sequence, const std::filesystem::path& out,
-                                 const BodyModel& model, const Rig& rig, const TrackerOptions& options,
-                                 int first_frame, int max_frames, const std::filesystem::path& overlay_folder = {},
-                                 const std::filesystem::path& masks_dir = {});
 
 }  // namespace mocap

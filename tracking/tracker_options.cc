@@ -26,6 +26,9 @@ bool TrackerOptions::Check() const {
   require(lost_iou >= 0 && lost_iou < 1, "lost_iou must be in [0, 1)");
   require(scale_range >= 0 && scale_range < 0.5, "scale_range must be in [0, 0.5)");
   require(scale_candidates >= 3, "scale_candidates must be at least 3");
+  require(window_frames >= 1, "window_frames must be at least 1");
+  require(body_frames >= 0 && body_rounds >= 1, "body_frames must not be negative and body_rounds at least 1");
+  require(body_length_prior_weight >= 0 && body_shape_prior_weight > 0 && body_chain_prior_weight >= 0, "body prior weights must be non-negative (shape: positive)");
   require(threads >= 0, "threads must not be negative");
   return ok;
 }
@@ -43,6 +46,7 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("coverage_loss_px", &options.coverage_loss_px);
   reader.Read("coverage_loss_coarse_px", &options.coverage_loss_coarse_px);
   reader.Read("coverage_outline_cosine", &options.coverage_outline_cosine);
+  reader.Read("coverage_along_normal", &options.coverage_along_normal);
   reader.Read("prior_rotation_weight", &options.prior_rotation_weight);
   reader.Read("prior_translation_weight", &options.prior_translation_weight);
   reader.Read("velocity_damping", &options.velocity_damping);
@@ -52,6 +56,12 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("init_iterations", &options.init_iterations);
   reader.Read("scale_range", &options.scale_range);
   reader.Read("scale_candidates", &options.scale_candidates);
+  reader.Read("window_frames", &options.window_frames);
+  reader.Read("body_frames", &options.body_frames);
+  reader.Read("body_rounds", &options.body_rounds);
+  reader.Read("body_length_prior_weight", &options.body_length_prior_weight);
+  reader.Read("body_shape_prior_weight", &options.body_shape_prior_weight);
+  reader.Read("body_chain_prior_weight", &options.body_chain_prior_weight);
   reader.Read("lost_iou", &options.lost_iou);
   reader.Read("threads", &options.threads);
   if (reader.Has("description")) {

@@ -22,6 +22,10 @@ struct TrackerOptions {
   // Coverage correspondences only among model points whose normal makes |cos| ≤ this with the
   // viewing ray (1: all points; 0.35 keeps the outline, which measured worse on the walk).
   double coverage_outline_cosine = 1.0;
+  // Coverage residuals measured only across the silhouette's outline (along its normal), not
+  // as the full 2-D offset. Off: on the 8-frame ring walk of tracker_test it gave 106 mm MPJPE
+  // against 29 mm for the 2-D offset (2026-12-15; sliding along the outline lets the body turn).
+  bool coverage_along_normal = false;
   // Temporal prior towards the constant-velocity prediction: residual weight per radian and per
   // metre (relative to a pixel of silhouette error).
   double prior_rotation_weight = 8.0;
@@ -39,6 +43,23 @@ struct TrackerOptions {
   // [1 − scale_range, 1 + scale_range], refined by a parabola; 0 keeps the model's mean body.
   double scale_range = 0.2;
   int scale_candidates = 9;
+  // The initial window: after the person is found, this many frames are tracked from each of the
+  // two headings that fit the first frame best (the best and the best about half a turn from
+  // it: a standing body's silhouettes are nearly the same from the front and from the back),
+  // and the hypothesis with the lower summed cost is kept; the window's frames are written
+  // once it is decided. 1 keeps the first frame's best heading at once.
+  int window_frames = 15;
+  // Bone lengths ℓ (left and right shared) and shape β are then fitted jointly with the poses
+  // of this many frames spread over the window (0: the uniform scale only), alternating body
+  // and pose steps `body_rounds` times; the priors keep each length near its start (residual
+  // weight per relative change) and β near 0 (per training-subject standard deviation).
+  int body_frames = 5;
+  int body_rounds = 2;
+  double body_length_prior_weight = 30.0;
+  double body_shape_prior_weight = 3.0;
+  // And neighbouring bones change length together: weight per unit difference of their
+  // relative changes (body_fitter.h).
+  double body_chain_prior_weight = 30.0;
   // A frame whose mean silhouette IoU falls below this is reported lost; the next frame is
   // initialised afresh.
   double lost_iou = 0.45;

@@ -1,0 +1,159 @@
+#include "tracking/body_fitter.h"
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "capture/camera_rig.h"
+#include "capture/mesh_render.h"
+#include "capture/sequence_render.h"
+#include "model/body_state.h"
+#include "model/model_io.h"
+#include "model/retarget.h"
+
+namespace mocap {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kSource(MOCAP_SOURCE_DIR);
+
+const BodyModel& DefaultModel() {
+  static const BodyModel model = ReadBodyModel(kSource / "data" / "models" / "default.mbm");
+  return model;
+}
+
+const Rig& DefaultRig() {
+  static const Rig rig(DefaultModel(), ReadRigConfig(kSource / "configs" / "rigs" / "cmu_mb.json"));
+  return rig;
+}
+
+int Bone(const char* name) { return *DefaultModel().Tree().Find(name); }
+
+TEST(BodyFitterTest, MirrorTwinsShareALength) {
+  const std::vector<std::vector<int>> groups = SymmetricLengthGroups(DefaultModel());
+  int pairs = 0, bones = 0;
+  for (const std::vector<int>& group : groups) {
+    bones += static_cast<int>(group.size());
+    if (group.size() == 2) {
+      ++pairs;
+      const std::string a = DefaultModel().Tree().Name(group[0]), b = DefaultModel().Tree().Name(group[1]);
+      EXPECT_EQ(a[0] == 'L' ? 'R' : 'L', b[0]) << a << " / " << b;
+    }
+  }
+  EXPECT_EQ(bones, DefaultModel().NumBones());
+  EXPECT_EQ(pairs, 12);  // hip offsets, thighs, shins, feet, toes, collars, arms, forearms, hands, 3 finger bones
+}
+
+TEST(BodyFitterTest, BodyJacobianMatchesFiniteDifferences) {
+  const BodyModel& model = DefaultModel();
+  const Rig& rig = DefaultRig();
+  const std::vector<std::vector<int>> groups = SymmetricLengthGroups(model);
+  const int n = static_cast<int>(groups.size()) + model.NumShapeComponents();
+  std::mt19937 random(5);
+  std::normal_distribution<double> normal(0, 0.3);
+  Eigen::VectorXd parameters(rig.NumParameters());
+  for (Eigen::Index i = 0; i < parameters.size(); ++i) parameters[i] = normal(random);
+  Eigen::VectorXd lower, upper;
+  rig.Bounds(&lower, &upper);
+  parameters = parameters.cwiseMax(lower).cwiseMin(upper);
+  Eigen::VectorXd body(n);
+  for (size_t g = 0; g < groups.size(); ++g) body[static_cast<Eigen::Index>(g)] = model.MeanBoneLengths()[groups[g][0]] * 1.05;
+  for (int k = 0; k < model.NumShapeComponents(); ++k) body[static_cast<Eigen::Index>(groups.size()) + k] = 0.5 * normal(random);
+  const std::vector<int> vertices = {0, 500, 2000, 4000, 6000, 8000, 10000, 12000};
+  Eigen::Matrix3Xd points;
+  Eigen::MatrixXd jacobian;
+  BodyPointsAndJacobian(model, rig, groups, vertices, parameters, body.data(), &points, &jacobian);
+  ASSERT_EQ(jacobian.rows(), 3 * static_cast<Eigen::Index>(vertices.size()));
+  ASSERT_EQ(jacobian.cols(), n);
+  double worst = 0, largest = 0;
+  for (int k = 0; k < n; ++k) {
+    const double step = 1e-4;
+    Eigen::VectorXd plus = body, minus = body;
+    plus[k] += step;
+    minus[k] -= step;
+    Eigen::Matrix3Xd points_plus, points_minus;
+    BodyPointsAndJacobian(model, rig, groups, vertices, parameters, plus.data(), &points_plus, nullptr);
+    BodyPointsAndJacobian(model, rig, groups, vertices, parameters, minus.data(), &points_minus, nullptr);
+    const Eigen::Matrix3Xd difference = (points_plus - points_minus) / (2 * step);
+    const Eigen::VectorXd numeric = Eigen::Map<const Eigen::VectorXd>(difference.data(), difference.size());
+    worst = std::max(worst, (jacobian.col(k) - numeric).cwiseAbs().maxCoeff());
+    largest = std::max(largest, numeric.cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(largest, 0.5);  // a leg's length moves the foot by about its own change
+  EXPECT_LT(worst, 1e-5);
+}
+
+// A body with longer legs, a shorter trunk and shorter arms than the model's mean, seen by four
+// cameras in three poses of a walk: fitted from the mean, the lengths the silhouettes see move
+// towards the truth. They do not come all the way (measured 2026-12-15: mean error 19.4 mm at the
+// start, 17.6 mm fitted; the leg comes within 1 cm, the arms overshoot): the silhouette cost of the
+// true body, poses refitted, is still higher than the mean body's, so the terms themselves
+// carry a bias this test will show shrinking when it is found.
+TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
+  const BodyModel& model = DefaultModel();
+  const Rig& rig = DefaultRig();
+  BodyShape truth = BodyShape::Mean(model);
+  for (const char* name : {"LeftUpLeg", "RightUpLeg", "LeftLeg", "RightLeg"}) truth.bone_lengths_m[Bone(name)] *= 1.08;
+  for (const char* name : {"LowerBack", "Spine", "Spine1"}) truth.bone_lengths_m[Bone(name)] *= 0.92;
+  for (const char* name : {"LeftArm", "RightArm", "LeftForeArm", "RightForeArm"}) truth.bone_lengths_m[Bone(name)] *= 0.93;
+  RetargetedClip clip = RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, truth, 30);
+  std::vector<Pose> poses = {clip.poses[12], clip.poses[22], clip.poses[32]};
+  CentreMotion(Eigen::Vector2d(0, 0), &poses);
+  // Poses the rig can take (its hinges, limits and fixed bones), so the true body fits exactly.
+  for (Pose& pose : poses) pose = rig.ToPose(rig.FromPose(pose));
+  RingRigOptions ring;
+  ring.num_cameras = 4;
+  ring.radius_m = 3.5;
+  ring.width_px = 270;
+  ring.height_px = 480;
+  const Calibration calibration = RingRig(ring);
+
+  TrackerOptions options;
+  options.model_points = 500;
+  std::vector<std::vector<SilhouetteView>> views(poses.size());
+  std::vector<BodyFitFrame> frames;
+  BodyState<double> state(model);
+  SetShape(model, truth, &state);
+  for (size_t f = 0; f < poses.size(); ++f) {
+    SetPose(model, poses[f], &state);
+    const Mesh mesh{state.Positions(), model.Data().faces};
+    for (const Camera& camera : calibration.cameras) {
+      cv::Mat image, depth, mask;
+      RenderMesh(mesh, camera, MeshRenderOptions{}, &image, &depth, &mask);
+      views[f].emplace_back(camera, mask, options.contour_samples);
+    }
+  }
+  const BodyShape start = BodyShape::Mean(model);
+  for (size_t f = 0; f < poses.size(); ++f) {
+    BodyFitFrame frame;
+    for (const SilhouetteView& view : views[f]) frame.views.push_back(&view);
+    frame.parameters = rig.FromPose(poses[f]);
+    frames.push_back(frame);
+  }
+  const BodyFitResult fit = FitBody(model, rig, start, frames, options);
+  double start_error = 0, fit_error = 0;
+  const std::vector<const char*> seen = {"LeftUpLeg", "LeftLeg", "LowerBack", "Spine", "Spine1", "LeftArm", "LeftForeArm"};
+  for (const char* name : seen) {
+    const int bone = Bone(name);
+    const double error = std::abs(fit.shape.bone_lengths_m[bone] - truth.bone_lengths_m[bone]);
+    std::printf("%-12s truth %.3f start %.3f fitted %.3f m\n", name, truth.bone_lengths_m[bone], start.bone_lengths_m[bone],
+                fit.shape.bone_lengths_m[bone]);
+    start_error += std::abs(start.bone_lengths_m[bone] - truth.bone_lengths_m[bone]) / static_cast<double>(seen.size());
+    fit_error += error / static_cast<double>(seen.size());
+  }
+  std::printf("mean length error: start %.1f mm, fitted %.1f mm\n", 1000 * start_error, 1000 * fit_error);
+  EXPECT_GT(start_error, 0.015);
+  EXPECT_LT(fit_error, start_error);
+  // The leg, which the silhouettes of a walk show best, comes within 15 mm (measured 9 mm; it
+  // started 64 mm short).
+  const auto leg = [](const BodyShape& shape) {
+    return shape.bone_lengths_m[Bone("LeftUpLeg")] + shape.bone_lengths_m[Bone("LeftLeg")];
+  };
+  EXPECT_NEAR(leg(fit.shape), leg(truth), 0.015);
+}
+
+}  // namespace
+}  // namespace mocap

@@ -1,0 +1,266 @@
+#include "tracking/silhouette_terms.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include <ceres/jet.h>
+
+#include "core/camera.h"
+#include "core/parallel.h"
+
+namespace mocap {
+namespace {
+
+// Pixel of a world point and d pixel / d point (2 x 3); false behind the camera.
+bool ProjectWithJacobian(const Camera& camera, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& point,
+                         Eigen::Vector2d* pixel, Eigen::Matrix<double, 2, 3>* jacobian) {
+  using Jet3 = ceres::Jet<double, 3>;
+  const Eigen::Vector3d in_camera = camera.cam_from_world * point;
+  if (in_camera.z() <= 1e-3) return false;
+  if (jacobian == nullptr) {
+    *pixel = ProjectToImage(camera.intrinsics, in_camera);
+    return true;
+  }
+  const Vector3<Jet3> jet(Jet3(in_camera.x(), 0), Jet3(in_camera.y(), 1), Jet3(in_camera.z(), 2));
+  const Eigen::Matrix<Jet3, 2, 1> projected = ProjectToImage(camera.intrinsics, jet);
+  Eigen::Matrix<double, 2, 3> d_pixel_d_camera;
+  d_pixel_d_camera.row(0) = projected[0].v.transpose();
+  d_pixel_d_camera.row(1) = projected[1].v.transpose();
+  *jacobian = d_pixel_d_camera * rotation;
+  *pixel = Eigen::Vector2d(projected[0].a, projected[1].a);
+  return true;
+}
+
+// A robust loss ρ(s) of the squared norm s, and ρ'(s).
+struct Robust {
+  enum Kind { kHuber, kCauchy } kind;
+  double a;  // scale: Huber's threshold, Cauchy's b = a²
+  void Evaluate(double s, double* rho, double* rho1) const {
+    const double b = a * a;
+    if (kind == kHuber) {
+      if (s <= b) {
+        *rho = s, *rho1 = 1;
+      } else {
+        const double r = std::sqrt(s);
+        *rho = 2 * a * r - b, *rho1 = a / r;
+      }
+    } else {
+      *rho = b * std::log1p(s / b), *rho1 = 1 / (1 + s / b);
+    }
+  }
+};
+
+// r̃ = √ρ(|r|²) r/|r| for a residual of dimension D and its Jacobian rows J (D x n, row-major,
+// in place): dr̃ = [ρ'|r|/√ρ · uuᵀ + √ρ/|r| · (I − uuᵀ)] dr with u = r/|r|.
+template <int D>
+void ApplyRobust(const Robust& robust, double* residual, double* jacobian, int n) {
+  Eigen::Map<Eigen::Matrix<double, D, 1>> r(residual);
+  const double s = r.squaredNorm();
+  if (s < 1e-18) return;  // ρ'(0) = 1: the residual is its own
+  double rho = 0, rho1 = 0;
+  robust.Evaluate(s, &rho, &rho1);
+  const double norm = std::sqrt(s), root = std::sqrt(rho);
+  const Eigen::Matrix<double, D, 1> u = r / norm;
+  if (jacobian != nullptr) {
+    const Eigen::Matrix<double, D, D> uu = u * u.transpose();
+    const Eigen::Matrix<double, D, D> map =
+        (rho1 * norm / root) * uu + (root / norm) * (Eigen::Matrix<double, D, D>::Identity() - uu);
+    Eigen::Map<Eigen::Matrix<double, D, Eigen::Dynamic, Eigen::RowMajor>> rows(jacobian, D, n);
+    rows = (map * rows).eval();
+  }
+  r = root * u;
+}
+
+class SilhouetteCost : public ceres::CostFunction {
+ public:
+  SilhouetteCost(PointFunction function, std::vector<int> block_sizes, std::vector<const SilhouetteView*> views,
+                 std::vector<std::vector<int>> matches, int num_points, const TrackerOptions& options,
+                 double coverage_loss_px)
+      : function_(std::move(function)),
+        block_sizes_(std::move(block_sizes)),
+        n_(0),
+        views_(std::move(views)),
+        matches_(std::move(matches)),
+        num_points_(num_points),
+        inside_weight_(options.inside_weight),
+        coverage_weight_(options.coverage_weight),
+        inside_loss_{Robust::kHuber, options.inside_loss_px * options.inside_weight},
+        coverage_loss_{Robust::kCauchy, coverage_loss_px * options.coverage_weight},
+        threads_(options.threads),
+        coverage_rows_(options.coverage_along_normal ? 1 : 2) {
+    for (int size : block_sizes_) {
+      mutable_parameter_block_sizes()->push_back(size);
+      n_ += size;
+    }
+    int rows = 0;
+    for (size_t v = 0; v < views_.size(); ++v) {
+      row_offsets_.push_back(rows);
+      rotations_.push_back(views_[v]->GetCamera().cam_from_world.rotation.toRotationMatrix());
+      rows += (inside_weight_ > 0 ? num_points_ : 0) +
+              (coverage_weight_ > 0 ? coverage_rows_ * static_cast<int>(matches_[v].size()) : 0);
+    }
+    set_num_residuals(rows);
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    // The blocks side by side, as the point function takes them.
+    const double* x = parameters[0];
+    std::vector<double> joined;
+    if (block_sizes_.size() > 1) {
+      for (size_t b = 0; b < block_sizes_.size(); ++b) joined.insert(joined.end(), parameters[b], parameters[b] + block_sizes_[b]);
+      x = joined.data();
+    }
+    bool need = false;
+    for (size_t b = 0; jacobians != nullptr && b < block_sizes_.size(); ++b) need = need || jacobians[b] != nullptr;
+    // One block writes its Jacobian in place; several share a scratch one, split at the end.
+    const bool in_place = need && block_sizes_.size() == 1;
+    std::vector<double> scratch;
+    if (need && !in_place) scratch.resize(static_cast<size_t>(num_residuals()) * n_);
+    double* jacobian = in_place ? jacobians[0] : (need ? scratch.data() : nullptr);
+    Eigen::Matrix3Xd points;
+    Eigen::MatrixXd point_jacobian;
+    function_(x, &points, need ? &point_jacobian : nullptr);
+    ParallelFor(static_cast<int>(views_.size()), threads_, [&](int v) {
+      EvaluateView(v, points, point_jacobian, residuals, jacobian);
+    });
+    if (need && !in_place) {
+      int column = 0;
+      for (size_t b = 0; b < block_sizes_.size(); ++b) {
+        if (jacobians[b] != nullptr) {
+          for (int row = 0; row < num_residuals(); ++row) {
+            std::copy_n(scratch.data() + static_cast<size_t>(row) * n_ + column, block_sizes_[b],
+                        jacobians[b] + static_cast<size_t>(row) * block_sizes_[b]);
+          }
+        }
+        column += block_sizes_[b];
+      }
+    }
+    return true;
+  }
+
+ private:
+  void EvaluateView(int v, const Eigen::Matrix3Xd& points, const Eigen::MatrixXd& point_jacobian, double* residuals,
+                    double* jacobian) const {
+    const SilhouetteView& view = *views_[v];
+    const Camera& camera = view.GetCamera();
+    const bool need = jacobian != nullptr;
+    // Every point's pixel, and d pixel / d parameters (2 x n) where needed.
+    const int num_points = static_cast<int>(points.cols());
+    std::vector<Eigen::Vector2d> pixels(num_points);
+    std::vector<char> visible(num_points);
+    Eigen::MatrixXd d_pixel;  // 2P x n
+    if (need) d_pixel.resize(2 * num_points, n_);
+    for (int i = 0; i < num_points; ++i) {
+      Eigen::Matrix<double, 2, 3> d_pixel_d_point;
+      visible[i] = ProjectWithJacobian(camera, rotations_[v], points.col(i), &pixels[i], need ? &d_pixel_d_point : nullptr);
+      if (!visible[i]) pixels[i] = Eigen::Vector2d(-1e4, -1e4);
+      if (need) {
+        if (visible[i]) {
+          d_pixel.middleRows<2>(2 * i).noalias() = d_pixel_d_point * point_jacobian.middleRows<3>(3 * i);
+        } else {
+          d_pixel.middleRows<2>(2 * i).setZero();
+        }
+      }
+    }
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    int row = row_offsets_[v];
+    if (inside_weight_ > 0) {
+      for (int i = 0; i < num_points; ++i, ++row) {
+        double dx = 0, dy = 0;
+        residuals[row] = inside_weight_ * view.OutsideDistance(pixels[i].x(), pixels[i].y(), &dx, &dy);
+        double* rows = nullptr;
+        if (need) {
+          rows = jacobian + static_cast<size_t>(row) * n_;
+          Eigen::Map<Eigen::RowVectorXd>(rows, n_) = inside_weight_ * (Eigen::RowVector2d(dx, dy) * d_pixel.middleRows<2>(2 * i));
+        }
+        ApplyRobust<1>(inside_loss_, residuals + row, rows, n_);
+      }
+    }
+    if (coverage_weight_ > 0) {
+      const std::vector<Eigen::Vector2d>& samples = view.ContourSamples();
+      const std::vector<Eigen::Vector2d>& normals = view.ContourNormals();
+      for (size_t k = 0; k < matches_[v].size(); ++k, row += coverage_rows_) {
+        const int i = matches_[v][k];
+        if (coverage_rows_ == 1) {
+          // Only across the outline: sliding along it costs nothing, so the sparse model points
+          // do not bias the fit towards wherever they happen to lie.
+          const Eigen::Vector2d& normal = normals[k];
+          residuals[row] = coverage_weight_ * normal.dot(pixels[i] - samples[k]);
+          double* rows = nullptr;
+          if (need) {
+            rows = jacobian + static_cast<size_t>(row) * n_;
+            Eigen::Map<Eigen::RowVectorXd>(rows, n_) = coverage_weight_ * (normal.transpose() * d_pixel.middleRows<2>(2 * i));
+          }
+          ApplyRobust<1>(coverage_loss_, residuals + row, rows, n_);
+          continue;
+        }
+        residuals[row] = coverage_weight_ * (pixels[i].x() - samples[k].x());
+        residuals[row + 1] = coverage_weight_ * (pixels[i].y() - samples[k].y());
+        double* rows = nullptr;
+        if (need) {
+          rows = jacobian + static_cast<size_t>(row) * n_;
+          Eigen::Map<RowMajor>(rows, 2, n_) = coverage_weight_ * d_pixel.middleRows<2>(2 * i);
+        }
+        ApplyRobust<2>(coverage_loss_, residuals + row, rows, n_);
+      }
+    }
+  }
+
+  PointFunction function_;
+  std::vector<int> block_sizes_;
+  int n_;
+  std::vector<const SilhouetteView*> views_;
+  std::vector<std::vector<int>> matches_;
+  int num_points_;
+  double inside_weight_, coverage_weight_;
+  Robust inside_loss_, coverage_loss_;
+  int threads_;
+  int coverage_rows_;
+  std::vector<int> row_offsets_;
+  std::vector<Eigen::Matrix3d> rotations_;
+};
+
+}  // namespace
+
+std::vector<std::vector<int>> Correspondences(const std::vector<const SilhouetteView*>& views,
+                                              const Eigen::Matrix3Xd& points, const Eigen::Matrix3Xd& normals,
+                                              double outline_cosine) {
+  std::vector<std::vector<int>> result(views.size());
+  for (size_t v = 0; v < views.size(); ++v) {
+    const Camera& camera = views[v]->GetCamera();
+    std::vector<Eigen::Vector2d> projected;
+    std::vector<int> index;
+    for (Eigen::Index i = 0; i < points.cols(); ++i) {
+      const Eigen::Vector3d in_camera = camera.cam_from_world * Eigen::Vector3d(points.col(i));
+      if (in_camera.z() <= 1e-3) continue;
+      const Eigen::Vector3d normal_in_camera = camera.cam_from_world.rotation * Eigen::Vector3d(normals.col(i));
+      if (std::abs(normal_in_camera.dot(in_camera.normalized())) > outline_cosine) continue;
+      projected.push_back(ProjectToImage(camera.intrinsics, in_camera));
+      index.push_back(static_cast<int>(i));
+    }
+    if (projected.empty()) continue;
+    for (const Eigen::Vector2d& sample : views[v]->ContourSamples()) {
+      double best = std::numeric_limits<double>::infinity();
+      int best_index = 0;
+      for (size_t k = 0; k < projected.size(); ++k) {
+        const double distance = (projected[k] - sample).squaredNorm();
+        if (distance < best) best = distance, best_index = index[k];
+      }
+      result[v].push_back(best_index);
+    }
+  }
+  return result;
+}
+
+ceres::CostFunction* MakeSilhouetteCost(PointFunction function, std::vector<int> block_sizes,
+                                        const std::vector<const SilhouetteView*>& views, const Eigen::Matrix3Xd& points,
+                                        const Eigen::Matrix3Xd& normals, const TrackerOptions& options,
+                                        double coverage_loss_px) {
+  return new SilhouetteCost(std::move(function), std::move(block_sizes), views,
+                            Correspondences(views, points, normals, options.coverage_outline_cosine),
+                            static_cast<int>(points.cols()), options, coverage_loss_px);
+}
+
+}  // namespace mocap

@@ -1,0 +1,47 @@
+// The silhouette terms every fit of the tracker shares, for any parameter block that moves the
+// sampled model points (a frame's pose, or a subject's bone lengths and shape):
+//   inside   — each sampled model point, projected, must fall inside the silhouette: its
+//              residual is the outside distance transform there (robust: Huber);
+//   coverage — each silhouette contour sample must be reached by the projected model: its
+//              residual is the offset to the nearest projected model point (optionally only
+//              points on the model's own outline in that view); correspondences are chosen when
+//              the term is made and refreshed by making it again (robust: Cauchy).
+//
+// All of a parameter block's silhouette residuals are one Ceres residual block, so the points
+// and their Jacobian (3 x n per point, shared by every view) are computed once per evaluation
+// and the views are evaluated in parallel. The robust losses are applied inside it by
+// reparametrising each residual r as r̃ = √ρ(|r|²) · r/|r| (Jacobian by the chain rule), which
+// keeps the cost ½Σρ and its gradient exact.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include <Eigen/Core>
+#include <ceres/ceres.h>
+
+#include "tracking/silhouette_view.h"
+#include "tracking/tracker_options.h"
+
+namespace mocap {
+
+// Points (3 x P) of a parameter vector and, when `jacobian` is not null, their derivatives
+// (3P x n, point-major).
+using PointFunction = std::function<void(const double* parameters, Eigen::Matrix3Xd* points, Eigen::MatrixXd* jacobian)>;
+
+// For each contour sample of each view, the nearest projected point among those whose normal
+// makes |cos| ≤ outline_cosine with the viewing ray (1: every point).
+std::vector<std::vector<int>> Correspondences(const std::vector<const SilhouetteView*>& views,
+                                              const Eigen::Matrix3Xd& points, const Eigen::Matrix3Xd& normals,
+                                              double outline_cosine);
+
+// The residual block of both terms over parameter blocks of `block_sizes` whose points
+// `function` gives (it takes the blocks side by side, its Jacobian's columns in that order), for `views` (not owned: they must outlive it), with coverage correspondences taken at
+// `points` / `normals` (the points at the current parameters) and the coverage loss scale
+// `coverage_loss_px`. Views are evaluated on options.threads threads.
+ceres::CostFunction* MakeSilhouetteCost(PointFunction function, std::vector<int> block_sizes,
+                                        const std::vector<const SilhouetteView*>& views, const Eigen::Matrix3Xd& points,
+                                        const Eigen::Matrix3Xd& normals, const TrackerOptions& options,
+                                        double coverage_loss_px);
+
+}  // namespace mocap
