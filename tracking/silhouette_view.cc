@@ -10,10 +10,6 @@
 
 namespace mocap {
 
-namespace {
-constexpr double kOutlineOffsetPx = 0.5;
-}  // namespace
-
 SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int contour_samples) : camera_(camera) {
   if (mask.type() != CV_8U || mask.cols != camera.intrinsics.width_px || mask.rows != camera.intrinsics.height_px) {
     throw std::invalid_argument("SilhouetteView: the mask must be CV_8U at the camera's size");
@@ -57,10 +53,6 @@ double SilhouetteView::OutsideDistance(double x, double y, double* d_dx, double*
   // Inside the image the interpolated field's gradient (zero where it is clamped at 0); beyond
   // it, the gradient of the distance to the border.
   double gx = clamped_x == x ? d_column : 0, gy = clamped_y == y ? d_row : 0;
-  // The outline lies half a pixel beyond the last covered pixel centre (a rasterised pixel is
-  // covered when its centre is inside): distances count from there, so a point exactly on the
-  // true outline costs nothing and the inside term does not shrink the body.
-  value -= kOutlineOffsetPx;
   if (value < 0) value = 0, gx = clamped_x == x ? 0 : gx, gy = clamped_y == y ? 0 : gy;
   const double ex = x - clamped_x, ey = y - clamped_y, beyond = std::hypot(ex, ey);
   if (beyond > 0) {

@@ -28,8 +28,7 @@ class SilhouetteView {
   // The outline's unit normal at each contour sample (either sign).
   const std::vector<Eigen::Vector2d>& ContourNormals() const { return normals_; }
 
-  // Distance in pixels from image point (x, y) to the silhouette's outline (half a pixel beyond
-  // its outermost pixel centres): 0 inside, growing outside;
+  // Distance in pixels from image point (x, y) to the silhouette: 0 inside, growing outside;
   // beyond the image, the distance at the border plus the distance to the border.
   // With its gradient (d/dx, d/dy) when the pointers are not null.
   double OutsideDistance(double x, double y, double* d_dx = nullptr, double* d_dy = nullptr) const;

@@ -95,7 +95,8 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
     }
     json["fit"] = {{"status", tracked.status},        {"cost", tracked.cost},
                    {"iterations", tracked.iterations}, {"views", tracked.views},
-                   {"initialised", tracked.initialised}, {"silhouette_iou", tracked.silhouette_iou}};
+                   {"initialised", tracked.initialised}, {"silhouette_iou", tracked.silhouette_iou},
+                   {"solve_ms", tracked.solve_ms}};
     WriteFileAtomically(out / "poses" / FrameFileName(frame, "json"), json.dump(1) + "\n");
     if (!overlay_folder.empty()) {
       std::vector<cv::Mat> tiles;

@@ -89,7 +89,7 @@ TEST(BodyFitterTest, BodyJacobianMatchesFiniteDifferences) {
 // A body with longer legs, a shorter trunk and shorter arms than the model's mean, seen by four
 // cameras in three poses of a walk: fitted from the mean, the lengths the silhouettes see move
 // towards the truth. They do not come all the way (measured 2026-12-15: mean error 19.4 mm at the
-// start, 17.6 mm fitted; the leg comes within 1 cm, the arms overshoot): the silhouette cost of the
+// start, 14.3 mm fitted; the leg comes within 1 cm, the upper arm overshoots by 3 cm): the silhouette cost of the
 // true body, poses refitted, is still higher than the mean body's, so the terms themselves
 // carry a bias this test will show shrinking when it is found.
 TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
@@ -147,7 +147,7 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
   std::printf("mean length error: start %.1f mm, fitted %.1f mm\n", 1000 * start_error, 1000 * fit_error);
   EXPECT_GT(start_error, 0.015);
   EXPECT_LT(fit_error, start_error);
-  // The leg, which the silhouettes of a walk show best, comes within 15 mm (measured 9 mm; it
+  // The leg, which the silhouettes of a walk show best, comes within 15 mm (measured 10 mm; it
   // started 64 mm short).
   const auto leg = [](const BodyShape& shape) {
     return shape.bone_lengths_m[Bone("LeftUpLeg")] + shape.bone_lengths_m[Bone("LeftLeg")];

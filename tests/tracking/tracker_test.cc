@@ -175,7 +175,7 @@ TEST(TrackerTest, FollowsARenderedWalkFromTheSilhouettesAlone) {
   EXPECT_EQ(stats.tracked, 8);
   const Evaluation evaluation = Evaluate(ReadGroundTruth(folder / "seq"), ReadTrack(folder / "track"), {});
   EXPECT_EQ(evaluation.scored_frames, 8);
-  // Measured 28.8 mm, bone lengths 2.1 mm (2026-12-15; 46.6 mm before the initial window); the
+  // Measured 21.4 mm, bone lengths 3.1 mm (2026-12-15; 46.6 mm before the initial window); the
   // bounds leave room for other compilers and CPUs.
   std::printf("tracked walk: MPJPE %.1f mm, PA-MPJPE %.1f mm, bone length error %.1f mm\n", evaluation.mpjpe_mm,
               evaluation.pa_mpjpe_mm, evaluation.bone_length_error_mm);
