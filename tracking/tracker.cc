@@ -12,6 +12,7 @@
 #include "capture/camera_rig.h"
 #include "capture/mask_noise.h"
 #include "capture/mesh_render.h"
+#include "core/parallel.h"
 #include "core/progress.h"
 #include "core/rotation.h"
 #include "model/body_state.h"
@@ -57,13 +58,14 @@ std::vector<double> Tracker::SilhouetteIoU(const Eigen::VectorXd& parameters, co
   SetShape(model_, shape_, &state);
   SetPose(model_, rig_.ToPose(parameters), &state);
   mesh_.vertices = state.Positions();
-  std::vector<double> iou;
-  for (const SilhouetteView* view : views) {
-    cv::Mat image, depth, mask;
-    RenderMesh(mesh_, view->GetCamera(), MeshRenderOptions{}, &image, &depth, &mask);
-    iou.push_back(MaskIoU(mask, view->Mask()));
-    if (model_masks != nullptr) model_masks->push_back(mask);
-  }
+  std::vector<double> iou(views.size());
+  std::vector<cv::Mat> masks(views.size());
+  ParallelFor(static_cast<int>(views.size()), options_.threads, [&](int v) {
+    cv::Mat image, depth;
+    RenderMesh(mesh_, views[v]->GetCamera(), MeshRenderOptions{}, &image, &depth, &masks[v]);
+    iou[v] = MaskIoU(masks[v], views[v]->Mask());
+  });
+  if (model_masks != nullptr) model_masks->insert(model_masks->end(), masks.begin(), masks.end());
   return iou;
 }
 
