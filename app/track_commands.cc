@@ -9,7 +9,7 @@
 #include "core/log.h"
 #include "model/rig.h"
 #include "tracking/physics_options.h"
-#include "tracking/tracker.h"
+#include "tracking/track_sequence.h"
 
 namespace mocap::app {
 
@@ -48,10 +48,12 @@ CommandRunner DefineTrack(CLI::App* command) {
   command->add_option("--overlay", options->overlay, "Write a PNG per frame: silhouettes with the fitted model's outline");
   command->footer(
       "Fits the body model to every frame's silhouettes (masks/, or those of mocap silhouettes), finding the\n"
-      "person on the first frame without an initial pose, and writes one JSON per frame as it goes.\n"
-      "With --physics each frame also has \"contacts\" (feet and hands, inferred from the motion with one frame\n"
-      "of lag) and the fit includes the physics prior (tracking/physics_prior.h, weights in configs/physics.json).\n"
-      "Not yet: bone-length and shape estimation (the model's mean body is scaled as a whole), live cameras.\n"
+      "person on the first frame without an initial pose. The first window_frames frames (configs/tracker.json)\n"
+      "are tracked from two headings and the better kept; bone lengths and shape are fitted over them, and\n"
+      "they are written together; then one JSON per frame as it goes.\n"
+      "With --physics each frame after the window also has \"contacts\" (feet and hands, inferred from the motion\n"
+      "with one frame of lag) and the fit includes the physics prior (tracking/physics_prior.h, configs/physics.json).\n"
+      "Not yet: live cameras (--device); the speed target (see the README).\n"
       "Example: mocap track out/walk_ring6 --out out/walk_ring6_track\n"
       "         mocap track out/walk_ring6 --out out/walk_ring6_physics --physics\n"
       "         mocap track data/pose2sim/balancing --masks out/balancing_masks --out out/balancing_track");

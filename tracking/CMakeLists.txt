@@ -3,6 +3,7 @@
 # TRC, analysis JSON, overlay videos, plots), and the physics prior (inertia from the mesh,
 # inverse dynamics, MJCF export, contacts).
 add_library(mocap_tracking
+  body_fitter.cc
   contacts.cc
   evaluation.cc
   export_bvh.cc
@@ -16,7 +17,9 @@ add_library(mocap_tracking
   physics_options.cc
   physics_prior.cc
   pose_fitter.cc
+  silhouette_terms.cc
   silhouette_view.cc
+  track_sequence.cc
   tracker.cc
   tracker_options.cc
   track_plots.cc

@@ -17,14 +17,10 @@ SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int co
   mask_ = mask > 127;
   area_px_ = cv::countNonZero(mask_);
   // Exact everywhere: the tracker's inside term follows the gradient from far away too.
-  const cv::Mat distance = OutsideDistanceTransform(mask_, /*margin_px=*/-1);
-  distance_.resize(static_cast<size_t>(mask.rows) * mask.cols);
-  for (int y = 0; y < mask.rows; ++y) {
-    const float* row = distance.ptr<float>(y);
-    std::copy(row, row + mask.cols, distance_.begin() + static_cast<size_t>(y) * mask.cols);
-  }
-  grid_ = std::make_unique<ceres::Grid2D<double, 1>>(distance_.data(), 0, mask.rows, 0, mask.cols);
-  interpolator_ = std::make_unique<ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>>(*grid_);
+  distance_ = OutsideDistanceTransform(mask_, /*margin_px=*/-1);
+  if (!distance_.isContinuous()) distance_ = distance_.clone();
+  grid_ = std::make_unique<ceres::Grid2D<float, 1>>(distance_.ptr<float>(), 0, mask.rows, 0, mask.cols);
+  interpolator_ = std::make_unique<ceres::BiCubicInterpolator<ceres::Grid2D<float, 1>>>(*grid_);
 
   if (area_px_ == 0 || contour_samples <= 0) return;
   std::vector<std::vector<cv::Point>> contours;
@@ -35,9 +31,14 @@ SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int co
   double next = 0;
   size_t index = 0;
   for (const auto& contour : contours) {
-    for (const cv::Point& point : contour) {
+    const int size = static_cast<int>(contour.size());
+    for (int k = 0; k < size; ++k) {
       if (static_cast<double>(index++) >= next) {
-        samples_.emplace_back(point.x, point.y);
+        samples_.emplace_back(contour[k].x, contour[k].y);
+        // The outline's normal from its tangent over a few pixels either side.
+        const cv::Point tangent = contour[(k + 3) % size] - contour[(k - 3 + 3 * size) % size];
+        const Eigen::Vector2d normal(-tangent.y, tangent.x);
+        normals_.push_back(normal.norm() > 0 ? Eigen::Vector2d(normal.normalized()) : Eigen::Vector2d::UnitX());
         next += step;
       }
     }
