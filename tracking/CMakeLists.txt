@@ -1,14 +1,21 @@
 # mocap_tracking: the tracker (silhouette views, the per-frame pose fit, the sequence loop) and
 # the scoring of tracks against ground truth, and the exports and pictures of a track (BVH, glTF,
-# TRC, analysis JSON, overlay videos, plots).
+# TRC, analysis JSON, overlay videos, plots), and the physics prior (inertia from the mesh,
+# inverse dynamics, MJCF export, contacts).
 add_library(mocap_tracking
+  body_fitter.cc
+  contacts.cc
   evaluation.cc
   export_bvh.cc
   export_gltf.cc
   export_track.cc
   export_trc.cc
+  inertia.cc
+  inverse_dynamics.cc
+  mjcf_export.cc
   overlay.cc
-  body_fitter.cc
+  physics_options.cc
+  physics_prior.cc
   pose_fitter.cc
   silhouette_terms.cc
   silhouette_view.cc

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -189,11 +190,32 @@ TrackedFrame Tracker::Finalise(int frame, const std::vector<SilhouetteView>& vie
     result.status = "lost";
     previous_.reset();
     before_previous_.reset();
+    if (physics_) physics_->Reset();
   } else {
     before_previous_ = previous_;
     previous_ = parameters;
+    // The physics prior, for the body as measured (frames are final only once it is); then
+    // this frame joins its window.
+    if (physics_options_ && !physics_) {
+      physics_ = std::make_unique<PhysicsPrior>(model_, rig_, shape_, *physics_options_, world_up_, fps_);
+    }
+    if (physics_) {
+      physics_->Advance(parameters);
+      if (physics_->LatestContacts()) {
+        result.physics = physics_->LatestContacts();
+        result.contacts = result.physics->parts;
+        result.joint_torques = physics_->LatestJointTorques();
+      }
+    }
   }
   return result;
+}
+
+void Tracker::EnablePhysics(const PhysicsOptions& options, double fps) {
+  if (!options.Check() || !(fps > 0)) throw std::invalid_argument("Tracker::EnablePhysics: invalid options or fps");
+  physics_options_ = options;
+  fps_ = fps;
+  physics_.reset();
 }
 
 void Tracker::StartWindow(int frame, std::vector<SilhouetteView> views) {
@@ -292,6 +314,7 @@ std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> 
       empty.pose = rig_.ToPose(*previous_);
     }
     before_previous_.reset();
+    if (physics_) physics_->Reset();
     final_frames.push_back(std::move(empty));
     return final_frames;
   }
@@ -302,7 +325,11 @@ std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> 
   } else {
     const auto start = std::chrono::steady_clock::now();
     const Eigen::VectorXd prediction = Predict(*previous_, before_previous_ ? &*before_previous_ : nullptr);
-    const PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations);
+    ExtraResiduals physics_terms;
+    if (physics_) {
+      physics_terms = [this](ceres::Problem* problem, double* parameters) { physics_->AddResiduals(problem, parameters); };
+    }
+    const PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations, physics_terms);
     final_frames.push_back(Finalise(frame, views, fit.parameters, fit.cost, fit.iterations, MillisecondsSince(start), false));
     return final_frames;
   }

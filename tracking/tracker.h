@@ -15,6 +15,7 @@
 // measured body is kept).
 #pragma once
 
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -25,6 +26,7 @@
 #include "model/body_model.h"
 #include "model/mesh_io.h"
 #include "model/rig.h"
+#include "tracking/physics_prior.h"
 #include "tracking/pose_fitter.h"
 #include "tracking/silhouette_view.h"
 #include "tracking/tracker_options.h"
@@ -46,6 +48,12 @@ struct TrackedFrame {
   std::vector<cv::Mat> view_masks;     // every given view's mask, in the given order
   double solve_ms = 0;
   double iou_ms = 0;
+  // With the physics prior: the contacts by body part ("LeftFoot", ...) inferred at the frame
+  // before this one (the window's middle: one frame of lag), with their forces, and the joint
+  // torques there (τ entries 6.., rig layout). Empty without the prior or before its window.
+  std::map<std::string, bool> contacts;
+  std::optional<ContactFrame> physics;
+  Eigen::VectorXd joint_torques;
 };
 
 class Tracker {
@@ -59,6 +67,12 @@ class Tracker {
   std::vector<TrackedFrame> Track(int frame, std::vector<SilhouetteView> views);
   // Makes the frames still held (a window cut short by the end of the sequence) final.
   std::vector<TrackedFrame> Finish();
+
+  // Adds the physics prior (tracking/physics_prior.h) to every frame followed after the initial
+  // window; it is built for the body once that is measured. `fps` is the sequence's.
+  void EnablePhysics(const PhysicsOptions& options, double fps);
+  // The prior, once built; nullptr otherwise.
+  const PhysicsPrior* Physics() const { return physics_.get(); }
 
   // The body being tracked: the model's mean until measured.
   const BodyShape& Shape() const { return shape_; }
@@ -121,6 +135,9 @@ class Tracker {
   std::optional<Eigen::VectorXd> previous_, before_previous_;
   std::vector<HeldFrame> held_;
   std::vector<Hypothesis> hypotheses_;
+  std::optional<PhysicsOptions> physics_options_;
+  double fps_ = 30;
+  std::unique_ptr<PhysicsPrior> physics_;
 };
 
 }  // namespace mocap

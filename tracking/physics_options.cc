@@ -1,0 +1,81 @@
+#include "tracking/physics_options.h"
+
+#include <string>
+
+#include "core/config.h"
+#include "core/log.h"
+
+namespace mocap {
+
+bool PhysicsPriorOptions::Check() const {
+  const bool ok = root_weight >= 0 && torque_weight >= 0 && torque_smoothness_weight >= 0 && no_slip_weight >= 0 &&
+                  dynamics_loss_scale >= 0;
+  if (!ok) spdlog::error("physics prior options: weights and the loss scale must not be negative");
+  return ok;
+}
+
+bool PhysicsOptions::Check() const {
+  const bool inertia_ok = inertia.Check();
+  const bool contacts_ok = contacts.Check();
+  const bool prior_ok = prior.Check();
+  return inertia_ok && contacts_ok && prior_ok;
+}
+
+PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
+  const nlohmann::json json = ReadJsonFile(path);
+  JsonObjectReader reader(json, path.string());
+  PhysicsOptions options;
+  if (reader.Has("description")) {
+    std::string description;
+    reader.Read("description", &description);
+  }
+  reader.Read("write_dynamics", &options.write_dynamics);
+  if (reader.Has("inertia")) {
+    JsonObjectReader inertia = reader.Child("inertia");
+    inertia.Read("density_kg_m3", &options.inertia.density_kg_m3);
+    inertia.Read("voxel_size_m", &options.inertia.voxel_size_m);
+    CheckValue(options.inertia.density_kg_m3 > 0, inertia, "density_kg_m3", "must be positive");
+    CheckValue(options.inertia.voxel_size_m > 0, inertia, "voxel_size_m", "must be positive");
+    inertia.Finish();
+  }
+  if (reader.Has("contacts")) {
+    JsonObjectReader contacts = reader.Child("contacts");
+    ContactOptions& c = options.contacts;
+    contacts.Read("friction_coefficient", &c.friction_coefficient);
+    contacts.Read("engage_speed_m_s", &c.engage_speed_m_s);
+    contacts.Read("release_speed_m_s", &c.release_speed_m_s);
+    contacts.Read("flight_force_share", &c.flight_force_share);
+    contacts.Read("engage_force_share", &c.engage_force_share);
+    contacts.Read("release_force_share", &c.release_force_share);
+    contacts.Read("moment_length_m", &c.moment_length_m);
+    contacts.Read("joint_torque_weight", &c.joint_torque_weight);
+    contacts.Read("hands", &c.hands);
+    CheckValue(c.friction_coefficient > 0, contacts, "friction_coefficient", "must be positive");
+    CheckValue(c.engage_speed_m_s > 0, contacts, "engage_speed_m_s", "must be positive");
+    CheckValue(c.release_speed_m_s >= c.engage_speed_m_s, contacts, "release_speed_m_s", "must be >= engage_speed_m_s");
+    CheckValue(c.flight_force_share >= 0 && c.flight_force_share < 1, contacts, "flight_force_share", "must be in [0, 1)");
+    CheckValue(c.engage_force_share > 0, contacts, "engage_force_share", "must be positive");
+    CheckValue(c.release_force_share >= 0 && c.release_force_share <= c.engage_force_share, contacts,
+               "release_force_share", "must be in [0, engage_force_share]");
+    CheckValue(c.moment_length_m > 0, contacts, "moment_length_m", "must be positive");
+    CheckValue(c.joint_torque_weight >= 0, contacts, "joint_torque_weight", "must not be negative");
+    contacts.Finish();
+  }
+  if (reader.Has("prior")) {
+    JsonObjectReader prior = reader.Child("prior");
+    for (auto [key, value] : {std::pair<const char*, double*>{"root_weight", &options.prior.root_weight},
+                              {"torque_weight", &options.prior.torque_weight},
+                              {"torque_smoothness_weight", &options.prior.torque_smoothness_weight},
+                              {"no_slip_weight", &options.prior.no_slip_weight},
+                              {"dynamics_loss_scale", &options.prior.dynamics_loss_scale}}) {
+      prior.Read(key, value);
+      CheckValue(*value >= 0, prior, key, "must not be negative");
+    }
+    prior.Finish();
+  }
+  reader.Finish();
+  if (!options.Check()) throw InputError(path.string() + ": invalid physics options (see above)");
+  return options;
+}
+
+}  // namespace mocap
