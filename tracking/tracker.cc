@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <stdexcept>
 #include <limits>
+#include <stdexcept>
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -194,8 +194,8 @@ TrackedFrame Tracker::Finalise(int frame, const std::vector<SilhouetteView>& vie
   } else {
     before_previous_ = previous_;
     previous_ = parameters;
-    // The physics prior, for the body as fitted (final frames come after the window); then this
-    // frame joins its window.
+    // The physics prior, for the body as measured (frames are final only once it is); then
+    // this frame joins its window.
     if (physics_options_ && !physics_) {
       physics_ = std::make_unique<PhysicsPrior>(model_, rig_, shape_, *physics_options_, world_up_, fps_);
     }
@@ -209,6 +209,13 @@ TrackedFrame Tracker::Finalise(int frame, const std::vector<SilhouetteView>& vie
     }
   }
   return result;
+}
+
+void Tracker::EnablePhysics(const PhysicsOptions& options, double fps) {
+  if (!options.Check() || !(fps > 0)) throw std::invalid_argument("Tracker::EnablePhysics: invalid options or fps");
+  physics_options_ = options;
+  fps_ = fps;
+  physics_.reset();
 }
 
 void Tracker::StartWindow(int frame, std::vector<SilhouetteView> views) {
@@ -292,13 +299,6 @@ std::vector<TrackedFrame> Tracker::DecideWindow() {
   return final_frames;
 }
 
-void Tracker::EnablePhysics(const PhysicsOptions& options, double fps) {
-  if (!options.Check() || !(fps > 0)) throw std::invalid_argument("Tracker::EnablePhysics: invalid options or fps");
-  physics_options_ = options;
-  fps_ = fps;
-  physics_.reset();
-}
-
 std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> views) {
   const std::vector<const SilhouetteView*> usable = Usable(views);
   std::vector<TrackedFrame> final_frames;
@@ -326,7 +326,9 @@ std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> 
     const auto start = std::chrono::steady_clock::now();
     const Eigen::VectorXd prediction = Predict(*previous_, before_previous_ ? &*before_previous_ : nullptr);
     ExtraResiduals physics_terms;
-    if (physics_) physics_terms = [this](ceres::Problem* problem, double* parameters) { physics_->AddResiduals(problem, parameters); };
+    if (physics_) {
+      physics_terms = [this](ceres::Problem* problem, double* parameters) { physics_->AddResiduals(problem, parameters); };
+    }
     const PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations, physics_terms);
     final_frames.push_back(Finalise(frame, views, fit.parameters, fit.cost, fit.iterations, MillisecondsSince(start), false));
     return final_frames;

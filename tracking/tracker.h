@@ -68,9 +68,8 @@ class Tracker {
   // Makes the frames still held (a window cut short by the end of the sequence) final.
   std::vector<TrackedFrame> Finish();
 
-  // Adds the physics prior (tracking/physics_prior.h) to every frame tracked after the initial
-  // window; it is built for the body as fitted there and advanced with every final frame.
-  // `fps` is the sequence's.
+  // Adds the physics prior (tracking/physics_prior.h) to every frame followed after the initial
+  // window; it is built for the body once that is measured. `fps` is the sequence's.
   void EnablePhysics(const PhysicsOptions& options, double fps);
   // The prior, once built; nullptr otherwise.
   const PhysicsPrior* Physics() const { return physics_.get(); }
