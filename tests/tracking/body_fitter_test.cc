@@ -12,23 +12,16 @@
 #include "model/body_state.h"
 #include "model/model_io.h"
 #include "model/retarget.h"
+#include "tests/tracking/default_model.h"
 
 namespace mocap {
 namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kSource(MOCAP_SOURCE_DIR);
-
-const BodyModel& DefaultModel() {
-  static const BodyModel model = ReadBodyModel(kSource / "data" / "models" / "default.mbm");
-  return model;
-}
-
-const Rig& DefaultRig() {
-  static const Rig rig(DefaultModel(), ReadRigConfig(kSource / "configs" / "rigs" / "cmu_mb.json"));
-  return rig;
-}
+using testing::DefaultModel;
+using testing::DefaultRig;
+using testing::kSource;
 
 int Bone(const char* name) { return *DefaultModel().Tree().Find(name); }
 

@@ -8,18 +8,15 @@
 #include <gtest/gtest.h>
 
 #include "model/model_io.h"
+#include "tests/tracking/default_model.h"
 
 namespace mocap {
 namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kSource(MOCAP_SOURCE_DIR);
-
-const BodyModel& DefaultModel() {
-  static const BodyModel model = ReadBodyModel(kSource / "data" / "models" / "default.mbm");
-  return model;
-}
+using testing::DefaultModel;
+using testing::kSource;
 
 // A box of half extents `half` around the origin, turned by `rotation` and moved by `offset`;
 // vertices whose local z is positive carry `top_bone`, the others bone 0.

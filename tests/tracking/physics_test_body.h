@@ -6,24 +6,12 @@
 
 #include <Eigen/Core>
 
-#include "model/model_io.h"
 #include "model/rig.h"
+#include "tests/tracking/default_model.h"
 #include "tracking/inertia.h"
 #include "tracking/inverse_dynamics.h"
 
 namespace mocap::testing {
-
-inline const std::filesystem::path kSource(MOCAP_SOURCE_DIR);
-
-inline const BodyModel& DefaultModel() {
-  static const BodyModel model = ReadBodyModel(kSource / "data" / "models" / "default.mbm");
-  return model;
-}
-
-inline const Rig& DefaultRig() {
-  static const Rig rig(DefaultModel(), ReadRigConfig(kSource / "configs" / "rigs" / "cmu_mb.json"));
-  return rig;
-}
 
 inline const BodyInertia& DefaultInertia() {
   static const BodyInertia inertia = ComputeBodyInertia(DefaultModel(), BodyShape::Mean(DefaultModel()), InertiaOptions());

@@ -13,23 +13,16 @@
 #include "model/model_io.h"
 #include "model/retarget.h"
 #include "tracking/evaluation.h"
+#include "tests/tracking/default_model.h"
 
 namespace mocap {
 namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kSource(MOCAP_SOURCE_DIR);
-
-const BodyModel& DefaultModel() {
-  static const BodyModel model = ReadBodyModel(kSource / "data" / "models" / "default.mbm");
-  return model;
-}
-
-const Rig& DefaultRig() {
-  static const Rig rig(DefaultModel(), ReadRigConfig(kSource / "configs" / "rigs" / "cmu_mb.json"));
-  return rig;
-}
+using testing::DefaultModel;
+using testing::DefaultRig;
+using testing::kSource;
 
 TEST(PoseFitterTest, PointJacobianMatchesFiniteDifferences) {
   const BodyModel& model = DefaultModel();
