@@ -29,6 +29,7 @@ CommandRunner DefineTrack(CLI::App* command) {
     bool physics = false;
     std::string physics_config;
     bool physics_dynamics = false;
+    std::string holdout;
   };
   auto options = std::make_shared<Options>();
   command->add_option("SEQ", options->sequence, "Sequence folder (calibration.toml, masks/<camera>/)")->required();
@@ -45,6 +46,8 @@ CommandRunner DefineTrack(CLI::App* command) {
                       "Physics settings (default: configs/physics.json); implies --physics");
   command->add_flag("--physics-dynamics", options->physics_dynamics,
                     "Also write each frame's joint torques and contact forces; implies --physics");
+  command->add_option("--holdout", options->holdout,
+                      "A camera left out of the fit; the model's agreement with its silhouettes is reported");
   command->add_option("--overlay", options->overlay, "Write a PNG per frame: silhouettes with the fitted model's outline");
   command->footer(
       "Fits the body model to every frame's silhouettes (masks/, or those of mocap silhouettes), finding the\n"
@@ -53,10 +56,14 @@ CommandRunner DefineTrack(CLI::App* command) {
       "they are written together; then one JSON per frame as it goes.\n"
       "With --physics each frame also has \"contacts\" (feet and hands, inferred from the motion with one frame\n"
       "of lag) and the fit includes the physics prior (tracking/physics_prior.h, weights in configs/physics.json).\n"
+      "With --holdout CAM the fit uses the other cameras, and CAM's silhouettes measure it (fit.holdout per frame,\n"
+      "\"holdout\" in summary.json). Bad input (a broken calibration section, a camera whose silhouettes disagree\n"
+      "with the others', missing masks) is survived and listed in summary.json \"input_problems\".\n"
       "Not yet: live cameras (--device); the speed target (see the README).\n"
       "Example: mocap track out/walk_ring6 --out out/walk_ring6_track\n"
       "         mocap track out/walk_ring6 --out out/walk_ring6_physics --physics\n"
-      "         mocap track data/pose2sim/balancing --masks out/balancing_masks --out out/balancing_track");
+      "         mocap track data/pose2sim/balancing --masks out/balancing_masks --out out/balancing_track\n"
+      "         mocap track data/pose2sim/balancing --masks out/balancing_masks --out out/holdout --holdout cam04");
   return [options]() {
     if (options->first < 0 || options->frames < 0) throw InputError("--first and --frames must not be negative");
     const BodyModel model = LoadModel(options->model);
@@ -71,11 +78,26 @@ CommandRunner DefineTrack(CLI::App* command) {
       physics = ReadPhysicsOptions(physics_path);
       physics->write_dynamics = physics->write_dynamics || options->physics_dynamics;
     }
-    const SequenceTrackStats stats =
-        TrackSequence(options->sequence, options->out, model, rig, tracker_options, options->first, options->frames, options->overlay,
-                      options->masks, physics ? &*physics : nullptr);
+    TrackJob job;
+    job.sequence = options->sequence;
+    job.out = options->out;
+    job.masks_dir = options->masks;
+    job.overlay_folder = options->overlay;
+    job.first_frame = options->first;
+    job.max_frames = options->frames;
+    job.holdout_camera = options->holdout;
+    job.physics = physics ? &*physics : nullptr;
+    const SequenceTrackStats stats = TrackSequence(job, model, rig, tracker_options);
     std::printf("%s: %d frames tracked of %d (%d lost, %d without silhouette) in %.1f s\n", options->out.c_str(),
                 stats.tracked, stats.frames, stats.lost, stats.without_silhouette, stats.seconds);
+    if (stats.holdout_mean_iou >= 0) {
+      std::printf("  held-out camera %s: silhouette IoU mean %.3f, median %.3f, lowest %.3f\n", options->holdout.c_str(),
+                  stats.holdout_mean_iou, stats.holdout_median_iou, stats.holdout_min_iou);
+    }
+    if (stats.input_problems > 0) {
+      std::printf("  %d input problems survived; see %s/summary.json \"input_problems\"\n", stats.input_problems,
+                  options->out.c_str());
+    }
     std::printf("  per frame: masks and distance transforms %.1f ms, solve %.1f ms, IoU check %.1f ms, write %.1f ms\n",
                 stats.read_ms, stats.solve_ms, stats.iou_ms, stats.write_ms);
     return kExitOk;

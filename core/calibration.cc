@@ -396,7 +396,7 @@ bool Calibration::Check() const {
   return ok;
 }
 
-Calibration ReadCalibrationToml(const std::filesystem::path& path) {
+Calibration ReadCalibrationToml(const std::filesystem::path& path, std::vector<std::string>* rejected_cameras) {
   const std::string file = path.string();
   const std::string text = ReadFileToString(path);
 
@@ -433,13 +433,21 @@ Calibration ReadCalibrationToml(const std::filesystem::path& path) {
       ReadMetadata(*table, file, &calibration);
       continue;
     }
-    Camera camera = ReadCamera(*table, file, section);
-    if (calibration.Find(camera.name) != nullptr) {
-      SectionReader(*table, file, section)
-          .Fail("name", "expected a name no other camera has, got \"" + camera.name +
-                            "\" a second time", table->get("name"));
+    try {
+      Camera camera = ReadCamera(*table, file, section);
+      if (calibration.Find(camera.name) != nullptr) {
+        SectionReader(*table, file, section)
+            .Fail("name", "expected a name no other camera has, got \"" + camera.name +
+                              "\" a second time", table->get("name"));
+      }
+      calibration.cameras.push_back(std::move(camera));
+    } catch (const InputError& error) {
+      if (rejected_cameras == nullptr) throw;
+      rejected_cameras->push_back(error.what());
     }
-    calibration.cameras.push_back(std::move(camera));
+  }
+  if (calibration.cameras.empty() && rejected_cameras != nullptr && !rejected_cameras->empty()) {
+    throw InputError(file + ": no usable camera section; the first problem: " + rejected_cameras->front());
   }
   if (calibration.cameras.empty()) {
     throw InputError(file + ": no camera sections: expected at least one section like [cam_01] "

@@ -52,7 +52,11 @@ struct Calibration {
 };
 
 // Reads calibration.toml; throws InputError naming the file, section and key of any problem.
-Calibration ReadCalibrationToml(const std::filesystem::path& path);
+// With `rejected_cameras`, a camera section with a problem (a NaN, a missing key, a bad size)
+// is left out instead and its message appended there; the file must still parse and keep at
+// least one camera.
+Calibration ReadCalibrationToml(const std::filesystem::path& path,
+                                std::vector<std::string>* rejected_cameras = nullptr);
 
 // The calibration.toml text of a calibration. Throws std::invalid_argument when it does not
 // pass Check() (e.g. duplicate section keys, non-finite values).

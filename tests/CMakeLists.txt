@@ -44,6 +44,7 @@ mocap_add_test(capture bundle_adjustment_test LIBS mocap_capture)
 
 mocap_add_test(tracking evaluation_test LIBS mocap_tracking)
 mocap_add_test(tracking tracker_test LIBS mocap_tracking)
+mocap_add_test(tracking track_bad_input_test LIBS mocap_tracking)
 mocap_add_test(tracking body_fitter_test LIBS mocap_tracking)
 mocap_add_test(tracking inertia_test LIBS mocap_tracking)
 mocap_add_test(tracking inverse_dynamics_test LIBS mocap_tracking)

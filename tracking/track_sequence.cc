@@ -1,5 +1,6 @@
 #include "tracking/track_sequence.h"
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <memory>
@@ -52,18 +53,70 @@ nlohmann::json DynamicsJson(const BodyModel& model, const Rig& rig, const Physic
           {"unexplained_root_share", contacts.unexplained_share}};
 }
 
+// The input problems of a run, for summary.json: per camera and kind, the frames it hit.
+class InputProblems {
+ public:
+  void Add(const std::string& camera, const std::string& kind, const std::string& example, int frame) {
+    Entry& entry = entries_[{camera, kind}];
+    if (entry.example.empty()) entry.example = example;
+    entry.frames.push_back(frame);
+  }
+  // A problem not tied to frames (a camera left out for the whole run, or from a frame on).
+  void AddWhole(nlohmann::json entry) { whole_.push_back(std::move(entry)); }
+
+  nlohmann::json Json() const {
+    nlohmann::json list = whole_;
+    for (const auto& [key, entry] : entries_) {
+      nlohmann::json ranges = nlohmann::json::array();
+      for (size_t i = 0; i < entry.frames.size();) {
+        size_t j = i;
+        while (j + 1 < entry.frames.size() && entry.frames[j + 1] == entry.frames[j] + 1) ++j;
+        ranges.push_back({entry.frames[i], entry.frames[j]});
+        i = j + 1;
+      }
+      list.push_back({{"camera", key.first},
+                      {"problem", key.second + " (the view is left out of those frames)"},
+                      {"example", entry.example},
+                      {"frame_ranges", ranges},
+                      {"frames", entry.frames.size()}});
+    }
+    return list;
+  }
+
+ private:
+  struct Entry {
+    std::string example;
+    std::vector<int> frames;
+  };
+  std::map<std::pair<std::string, std::string>, Entry> entries_;
+  nlohmann::json whole_ = nlohmann::json::array();
+};
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return -1;
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
 }  // namespace
 
-SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, const BodyModel& model, const Rig& rig,
-                                 const TrackerOptions& options, int first_frame, int max_frames,
-                                 const fs::path& overlay_folder, const fs::path& masks_dir,
-                                 const PhysicsOptions* physics) {
+SequenceTrackStats TrackSequence(const TrackJob& job, const BodyModel& model, const Rig& rig, const TrackerOptions& options) {
+  const fs::path& sequence = job.sequence;
+  const fs::path& out = job.out;
+  const PhysicsOptions* physics = job.physics;
   if (!options.Check()) throw InputError("track: invalid tracker options (see above)");
-  const fs::path masks = masks_dir.empty() ? sequence / "masks" : masks_dir;
+  const fs::path masks = job.masks_dir.empty() ? sequence / "masks" : job.masks_dir;
   const auto start = std::chrono::steady_clock::now();
   const fs::path calibration_path = sequence / "calibration.toml";
   if (!fs::exists(calibration_path)) throw InputError(sequence.string() + ": no calibration.toml");
-  const Calibration calibrated = ReadCalibrationToml(calibration_path);
+  InputProblems problems_log;
+  std::vector<std::string> rejected_cameras;
+  const Calibration calibrated = ReadCalibrationToml(calibration_path, &rejected_cameras);
+  for (const std::string& rejected : rejected_cameras) {
+    spdlog::warn("{} (that camera is left out)", rejected);
+    problems_log.AddWhole({{"problem", "calibration section unusable; the camera is left out"}, {"detail", rejected}});
+  }
   const SequenceInfo info = ReadSequenceInfo(sequence);
 
   // The cameras with masks.
@@ -81,6 +134,7 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
       }
     } else {
       spdlog::warn("{}: camera {} has no {}/ folder; it is left out", sequence.string(), name, (masks / name).string());
+      problems_log.AddWhole({{"camera", name}, {"problem", "no masks folder; the camera is left out"}, {"detail", (masks / name).string()}});
     }
   }
   if (fs::is_directory(masks)) {
@@ -95,6 +149,18 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
     throw InputError(sequence.string() + ": no " + masks.string() +
                      "/<camera>/ folder for any calibrated camera (mocap silhouettes makes them from video)");
   }
+  // The held-out camera: read like the others, not given to the tracker.
+  int holdout = -1;
+  if (!job.holdout_camera.empty()) {
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      if (calibrated.cameras[cameras[i]].name == job.holdout_camera) holdout = static_cast<int>(i);
+    }
+    if (holdout < 0) {
+      throw InputError(sequence.string() + ": the held-out camera '" + job.holdout_camera +
+                       "' is not a calibrated camera with masks");
+    }
+    if (cameras.size() < 3) throw InputError(sequence.string() + ": holding a camera out needs 3 or more cameras");
+  }
   // Masks made from slightly smaller videos: the calibration resampled to them.
   const std::vector<ImageSizeMismatch> mismatches = CheckImageSizes(calibrated, mask_sizes);
   for (const ImageSizeMismatch& mismatch : mismatches) spdlog::warn("{}", mismatch.explanation);
@@ -106,15 +172,22 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
       if (entry.path().extension() == ".png") num_frames = std::max(num_frames, std::stoi(entry.path().stem().string()) + 1);
     }
   }
-  const int last = max_frames > 0 ? std::min(num_frames, first_frame + max_frames) : num_frames;
-  if (first_frame >= last) throw InputError(sequence.string() + ": no frames from " + std::to_string(first_frame));
+  const int last = job.max_frames > 0 ? std::min(num_frames, job.first_frame + job.max_frames) : num_frames;
+  if (job.first_frame >= last) throw InputError(sequence.string() + ": no frames from " + std::to_string(job.first_frame));
 
+  // The cameras the tracker sees, in its view order.
+  std::vector<int> fitted;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    if (static_cast<int>(i) != holdout) fitted.push_back(cameras[i]);
+  }
   const BodyShape shape = BodyShape::Mean(model);
   Tracker tracker(model, rig, shape, options, info.world_up);
   if (physics != nullptr) tracker.EnablePhysics(*physics, info.fps);
   SequenceTrackStats stats;
   nlohmann::json failed = nlohmann::json::array();
-  Progress progress("track", "frames", last - first_frame);
+  std::map<int, SilhouetteView> holdout_views;  // by frame, until the frame is final
+  std::vector<double> holdout_iou, holdout_fitted_iou;
+  Progress progress("track", "frames", last - job.first_frame);
   // Writes a frame the tracker has made final.
   const auto write = [&](const TrackedFrame& tracked) {
     const auto stage = std::chrono::steady_clock::now();
@@ -125,31 +198,46 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
     } else {
       json = {{"frame", frame}, {"time_s", frame / info.fps}, {"units", "m"}};
     }
+    nlohmann::json used = nlohmann::json::array();
+    for (int v : tracked.used_views) used.push_back(full.cameras[fitted[v]].name);
     json["fit"] = {{"status", tracked.status},        {"cost", tracked.cost},
                    {"iterations", tracked.iterations}, {"views", tracked.views},
-                   {"initialised", tracked.initialised}, {"silhouette_iou", tracked.silhouette_iou},
-                   {"solve_ms", tracked.solve_ms}};
+                   {"cameras", used},                  {"initialised", tracked.initialised},
+                   {"silhouette_iou", tracked.silhouette_iou}, {"solve_ms", tracked.solve_ms}};
+    const auto held_out = holdout_views.find(frame);
+    if (held_out != holdout_views.end()) {
+      if (tracked.status == "ok" && !held_out->second.Empty()) {
+        const double iou = tracker.SilhouetteIoU(tracked.parameters, {&held_out->second})[0];
+        json["fit"]["holdout"] = {{"camera", job.holdout_camera}, {"silhouette_iou", iou}};
+        holdout_iou.push_back(iou);
+        double mean = 0;
+        for (double value : tracked.silhouette_iou) mean += value / static_cast<double>(tracked.silhouette_iou.size());
+        holdout_fitted_iou.push_back(mean);
+      }
+      holdout_views.erase(held_out);
+    }
     if (!tracked.contacts.empty()) json["contacts"] = tracked.contacts;
     if (physics != nullptr && physics->write_dynamics && tracked.physics && tracker.Physics() != nullptr) {
       json["dynamics"] = DynamicsJson(model, rig, *tracker.Physics(), *tracked.physics, tracked.joint_torques);
     }
     WriteFileAtomically(out / "poses" / FrameFileName(frame, "json"), json.dump(1) + "\n");
-    if (!overlay_folder.empty()) {
+    if (!job.overlay_folder.empty()) {
       std::vector<cv::Mat> tiles;
       std::vector<std::string> labels;
-      size_t used = 0;
       for (size_t i = 0; i < tracked.view_masks.size(); ++i) {
         cv::Mat tile;
         cv::cvtColor(tracked.view_masks[i] / 2 + 40, tile, cv::COLOR_GRAY2BGR);
-        if (cv::countNonZero(tracked.view_masks[i]) > 0 && used < tracked.model_masks.size()) {
+        const auto used_at = std::find(tracked.used_views.begin(), tracked.used_views.end(), static_cast<int>(i));
+        const size_t k = static_cast<size_t>(used_at - tracked.used_views.begin());
+        if (used_at != tracked.used_views.end() && k < tracked.model_masks.size()) {
           std::vector<std::vector<cv::Point>> contours;
-          cv::findContours(tracked.model_masks[used++].clone(), contours, cv::RETR_LIST, cv::CHAIN_APPROX_SIMPLE);
+          cv::findContours(tracked.model_masks[k].clone(), contours, cv::RETR_LIST, cv::CHAIN_APPROX_SIMPLE);
           cv::drawContours(tile, contours, -1, cv::Scalar(40, 40, 240), 1, cv::LINE_AA);
         }
         tiles.push_back(tile);
-        labels.push_back(full.cameras[cameras[i]].name);
+        labels.push_back(full.cameras[fitted[i]].name);
       }
-      WritePng(TileImages(tiles, static_cast<int>(tiles.size()), labels), overlay_folder / FrameFileName(frame, "png"));
+      WritePng(TileImages(tiles, static_cast<int>(tiles.size()), labels), job.overlay_folder / FrameFileName(frame, "png"));
     }
     stats.write_ms += MillisecondsSince(stage);
     stats.solve_ms += tracked.solve_ms;
@@ -163,32 +251,40 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
     }
     progress.Advance(1);
   };
-  for (int frame = first_frame; frame < last; ++frame) {
+  for (int frame = job.first_frame; frame < last; ++frame) {
     auto stage = std::chrono::steady_clock::now();
     std::vector<std::unique_ptr<SilhouetteView>> loaded(cameras.size());
-    std::vector<std::string> problems(cameras.size());
+    std::vector<std::pair<std::string, std::string>> problems(cameras.size());  // kind, detail
     ParallelFor(static_cast<int>(cameras.size()), options.threads, [&](int i) {
       const Camera& camera = full.cameras[cameras[i]];
+      const Camera& small = working.cameras[cameras[i]];
       const fs::path path = MaskFile(masks, camera.name, frame);
       cv::Mat mask = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
       if (mask.empty()) {
-        problems[i] = path.string() + ": missing or unreadable";
-        mask = cv::Mat(working.cameras[cameras[i]].intrinsics.height_px, working.cameras[cameras[i]].intrinsics.width_px, CV_8U, cv::Scalar(0));
+        problems[i] = {"mask missing or unreadable", path.string()};
       } else if (mask.cols != camera.intrinsics.width_px || mask.rows != camera.intrinsics.height_px) {
-        problems[i] = path.string() + ": " + std::to_string(mask.cols) + "x" + std::to_string(mask.rows) +
-                      ", the calibration says " + std::to_string(camera.intrinsics.width_px) + "x" +
-                      std::to_string(camera.intrinsics.height_px);
-        mask = cv::Mat(working.cameras[cameras[i]].intrinsics.height_px, working.cameras[cameras[i]].intrinsics.width_px, CV_8U, cv::Scalar(0));
-      } else {
-        const Camera& small = working.cameras[cameras[i]];
-        cv::resize(mask, mask, cv::Size(small.intrinsics.width_px, small.intrinsics.height_px), 0, 0, cv::INTER_AREA);
+        problems[i] = {"mask of another size than the calibration's " + std::to_string(camera.intrinsics.width_px) + "x" +
+                           std::to_string(camera.intrinsics.height_px),
+                       path.string() + ": " + std::to_string(mask.cols) + "x" + std::to_string(mask.rows)};
       }
-      loaded[i] = std::make_unique<SilhouetteView>(working.cameras[cameras[i]], mask, options.contour_samples);
+      if (problems[i].first.empty()) {
+        cv::resize(mask, mask, cv::Size(small.intrinsics.width_px, small.intrinsics.height_px), 0, 0, cv::INTER_AREA);
+      } else {
+        mask = cv::Mat(small.intrinsics.height_px, small.intrinsics.width_px, CV_8U, cv::Scalar(0));
+      }
+      loaded[i] = std::make_unique<SilhouetteView>(small, mask, options.contour_samples);
     });
     std::vector<SilhouetteView> views;
-    for (auto& view : loaded) views.push_back(std::move(*view));
-    for (const std::string& problem : problems) {
-      if (!problem.empty()) spdlog::warn("frame {}: {} (view left out)", frame, problem);
+    for (size_t i = 0; i < loaded.size(); ++i) {
+      if (static_cast<int>(i) == holdout) {
+        holdout_views.emplace(frame, std::move(*loaded[i]));
+      } else {
+        views.push_back(std::move(*loaded[i]));
+      }
+      if (!problems[i].first.empty()) {
+        spdlog::warn("frame {}: {}: {} (view left out)", frame, problems[i].second, problems[i].first);
+        problems_log.Add(full.cameras[cameras[i]].name, problems[i].first, problems[i].second, frame);
+      }
     }
     stats.read_ms += MillisecondsSince(stage);
 
@@ -202,12 +298,26 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
   stats.solve_ms *= per_frame;
   stats.iou_ms *= per_frame;
   stats.write_ms *= per_frame;
+  for (const Tracker::LeftOutView& view : tracker.LeftOutViews()) {
+    problems_log.AddWhole({{"camera", full.cameras[fitted[view.view]].name},
+                           {"problem", "its silhouettes disagree with the other cameras': the calibration is likely wrong "
+                                       "(camera moved or rotated); left out from the frame it was found on"},
+                           {"from_frame", view.frame},
+                           {"held_out_iou", view.held_out_iou},
+                           {"others_iou", view.others_iou}});
+  }
+  const nlohmann::json input_problems = problems_log.Json();
+  stats.input_problems = static_cast<int>(input_problems.size());
 
   nlohmann::json lengths = nlohmann::json::object();
   const BodyShape& measured = tracker.Shape();
   for (int bone = 0; bone < model.NumBones(); ++bone) lengths[model.Tree().Name(bone)] = measured.bone_lengths_m[bone];
   nlohmann::json cameras_used = nlohmann::json::array();
-  for (int c : cameras) cameras_used.push_back(full.cameras[c].name);
+  for (size_t v = 0; v < fitted.size(); ++v) {
+    const bool left_out = std::any_of(tracker.LeftOutViews().begin(), tracker.LeftOutViews().end(),
+                                      [v](const Tracker::LeftOutView& view) { return view.view == static_cast<int>(v); });
+    if (!left_out) cameras_used.push_back(full.cameras[fitted[v]].name);
+  }
   nlohmann::json summary = {
       {"sequence", sequence.string()},
       {"model", model.Name()},
@@ -228,7 +338,25 @@ SequenceTrackStats TrackSequence(const fs::path& sequence, const fs::path& out, 
       {"timings_ms_per_frame", {{"read_masks_and_distance_transforms", stats.read_ms}, {"solve", stats.solve_ms},
                                 {"silhouette_iou", stats.iou_ms}, {"write", stats.write_ms}}},
       {"seconds", stats.seconds},
-      {"failed_frames", failed}};
+      {"failed_frames", failed},
+      {"input_problems", input_problems}};
+  if (holdout >= 0) {
+    double mean = 0, fitted_mean = 0;
+    for (size_t i = 0; i < holdout_iou.size(); ++i) {
+      mean += holdout_iou[i] / static_cast<double>(holdout_iou.size());
+      fitted_mean += holdout_fitted_iou[i] / static_cast<double>(holdout_iou.size());
+    }
+    stats.holdout_mean_iou = holdout_iou.empty() ? -1 : mean;
+    stats.holdout_median_iou = Median(holdout_iou);
+    stats.holdout_min_iou = holdout_iou.empty() ? -1 : *std::min_element(holdout_iou.begin(), holdout_iou.end());
+    summary["holdout"] = {{"camera", job.holdout_camera},
+                          {"frames", holdout_iou.size()},
+                          {"mean_iou", stats.holdout_mean_iou},
+                          {"median_iou", stats.holdout_median_iou},
+                          {"min_iou", stats.holdout_min_iou},
+                          {"fitted_cameras_mean_iou", holdout_iou.empty() ? -1 : fitted_mean},
+                          {"about", "the model fitted to the other cameras, compared with this camera's silhouettes"}};
+  }
   if (physics != nullptr) {
     summary["physics"] = {{"enabled", true},
                           {"contacts_lag_frames", 1},

@@ -12,6 +12,20 @@
 
 namespace mocap {
 
+// What to track and where to write it.
+struct TrackJob {
+  std::filesystem::path sequence;        // calibration.toml, sequence.json, masks/<camera>/
+  std::filesystem::path out;             // poses/<frame>.json, summary.json
+  std::filesystem::path masks_dir;       // default: sequence/masks
+  std::filesystem::path overlay_folder;  // a PNG per frame when set
+  int first_frame = 0;
+  int max_frames = 0;  // 0: all
+  // A camera left out of the fit: its masks are read, and each final frame's model silhouette
+  // is compared with them (fit.holdout_iou; summary "holdout"). Empty: every camera fits.
+  std::string holdout_camera;
+  const PhysicsOptions* physics = nullptr;  // the physics prior when set
+};
+
 struct SequenceTrackStats {
   int frames = 0;
   int tracked = 0;
@@ -22,20 +36,25 @@ struct SequenceTrackStats {
   double iou_ms = 0;     // per frame: model silhouettes for the IoU check
   double write_ms = 0;   // per frame: JSON
   double seconds = 0;
+  // With a held-out camera: the IoU of the model with its silhouette over the tracked frames
+  // where it has one (mean, median, lowest); -1 without.
+  double holdout_mean_iou = -1, holdout_median_iou = -1, holdout_min_iou = -1;
+  int input_problems = 0;  // entries of summary.json "input_problems"
 };
 
 // Tracks a sequence folder's masks (<masks_dir>/<camera>/<frame>.png, by default the
-// sequence's masks/; `mocap silhouettes` makes them from video) into `out`: poses/<frame>.json
+// sequence's masks/; `mocap silhouettes` makes them from video) into `job.out`: poses/<frame>.json
 // written atomically as each frame is done, then summary.json. A camera whose masks are slightly
 // smaller than its calibrated image (or uniformly scaled) is resampled to them
 // (capture/calibration_check.h). With `physics`, the physics prior joins the fit and each frame
 // gains "contacts" (and "dynamics": joint torques and contact forces, when physics->write_dynamics).
-// With `overlay_folder`, a PNG per frame shows every view's
-// silhouette (grey) with the fitted model's outline (red). Throws InputError naming the folder
-// when it has no calibration or masks.
-SequenceTrackStats TrackSequence(const std::filesystem::path& sequence, const std::filesystem::path& out,
-                                 const BodyModel& model, const Rig& rig, const TrackerOptions& options,
-                                 int first_frame, int max_frames, const std::filesystem::path& overlay_folder = {},
-                                 const std::filesystem::path& masks_dir = {}, const PhysicsOptions* physics = nullptr);
+// With `overlay_folder`, a PNG per frame shows every view's silhouette (grey) with the fitted
+// model's outline (red).
+// Bad input is survived and recorded in summary.json "input_problems": a camera whose
+// calibration section is broken (NaN, missing key) or whose silhouettes disagree with the others
+// (a moved or rotated camera; tracking/tracker.h) is left out; a missing, unreadable or
+// wrongly sized mask leaves its view out of that frame. Throws InputError naming the folder
+// when it has no calibration or no masks at all.
+SequenceTrackStats TrackSequence(const TrackJob& job, const BodyModel& model, const Rig& rig, const TrackerOptions& options);
 
 }  // namespace mocap

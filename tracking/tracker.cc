@@ -13,6 +13,7 @@
 #include "capture/camera_rig.h"
 #include "capture/mask_noise.h"
 #include "capture/mesh_render.h"
+#include "core/log.h"
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "core/rotation.h"
@@ -23,14 +24,6 @@
 namespace mocap {
 
 namespace {
-
-std::vector<const SilhouetteView*> Usable(const std::vector<SilhouetteView>& views) {
-  std::vector<const SilhouetteView*> usable;
-  for (const SilhouetteView& view : views) {
-    if (!view.Empty()) usable.push_back(&view);
-  }
-  return usable;
-}
 
 // The direction the body faces in the world, in the plane across `up`.
 Eigen::Vector3d Facing(const BodyModel& model, const Eigen::VectorXd& parameters, const Eigen::Vector3d& up) {
@@ -52,6 +45,47 @@ Tracker::Tracker(const BodyModel& model, const Rig& rig, const BodyShape& shape,
       mean_shape_(shape),
       fitter_(std::make_unique<PoseFitter>(model, rig, shape, options)),
       mesh_{Eigen::Matrix3Xd(), model.Data().faces} {}
+
+std::vector<const SilhouetteView*> Tracker::Usable(const std::vector<SilhouetteView>& views, std::vector<int>* indices) const {
+  std::vector<const SilhouetteView*> usable;
+  for (size_t v = 0; v < views.size(); ++v) {
+    const bool left_out = std::any_of(left_out_.begin(), left_out_.end(),
+                                      [v](const LeftOutView& view) { return view.view == static_cast<int>(v); });
+    if (views[v].Empty() || left_out) continue;
+    usable.push_back(&views[v]);
+    if (indices != nullptr) indices->push_back(static_cast<int>(v));
+  }
+  return usable;
+}
+
+std::optional<Tracker::LeftOutView> Tracker::DisagreeingView(int frame, const std::vector<SilhouetteView>& views,
+                                                            const Eigen::VectorXd& parameters, int* iterations) {
+  std::vector<int> indices;
+  const std::vector<const SilhouetteView*> usable = Usable(views, &indices);
+  std::vector<LeftOutView> disagreeing;
+  if (usable.size() < 3 || options_.camera_check_ratio <= 0) return std::nullopt;
+  for (size_t k = 0; k < usable.size(); ++k) {
+    std::vector<const SilhouetteView*> others = usable;
+    others.erase(others.begin() + static_cast<std::ptrdiff_t>(k));
+    const PoseFitResult fit = fitter_->Fit(others, parameters, parameters, 0.0, options_.max_iterations);
+    *iterations += fit.iterations;
+    const double held_out = SilhouetteIoU(fit.parameters, {usable[k]})[0];
+    double others_iou = 0;
+    for (double iou : SilhouetteIoU(fit.parameters, others)) others_iou += iou / static_cast<double>(others.size());
+    spdlog::debug("frame {}: view {} held out: IoU {:.3f}, the others {:.3f}", frame, indices[k], held_out, others_iou);
+    if (held_out < options_.camera_check_ratio * others_iou) disagreeing.push_back(LeftOutView{indices[k], held_out, others_iou, frame});
+  }
+  if (2 * disagreeing.size() >= usable.size()) {
+    spdlog::warn("frame {}: {} of {} views disagree with the others; none is left out", frame, disagreeing.size(), usable.size());
+    return std::nullopt;
+  }
+  if (disagreeing.empty()) return std::nullopt;
+  // One bad camera pulls the fit the others are measured with, so only the worst is named;
+  // the check runs again without it.
+  return *std::min_element(disagreeing.begin(), disagreeing.end(), [](const LeftOutView& a, const LeftOutView& b) {
+    return a.held_out_iou / a.others_iou < b.held_out_iou / b.others_iou;
+  });
+}
 
 std::vector<double> Tracker::SilhouetteIoU(const Eigen::VectorXd& parameters, const std::vector<const SilhouetteView*>& views,
                                            std::vector<cv::Mat>* model_masks) {
@@ -173,7 +207,7 @@ TrackedFrame Tracker::Finalise(int frame, const std::vector<SilhouetteView>& vie
   TrackedFrame result;
   result.frame = frame;
   for (const SilhouetteView& view : views) result.view_masks.push_back(view.Mask());
-  const std::vector<const SilhouetteView*> usable = Usable(views);
+  const std::vector<const SilhouetteView*> usable = Usable(views, &result.used_views);
   result.views = static_cast<int>(usable.size());
   result.parameters = parameters;
   result.pose = rig_.ToPose(parameters);
@@ -225,6 +259,25 @@ void Tracker::StartWindow(int frame, std::vector<SilhouetteView> views) {
   std::vector<PoseFitResult> found = Initialise(usable, &iterations);
   if (!scaled_) {
     found.front().parameters = MeasureScale(usable, found.front().parameters, &iterations);
+    if (!cameras_checked_) {
+      const std::optional<LeftOutView> disagreeing = DisagreeingView(frame, views, found.front().parameters, &iterations);
+      if (disagreeing) {
+        spdlog::warn("frame {}: view {} disagrees with the others (held out, IoU {:.2f} against their {:.2f}); "
+                     "its calibration is likely wrong (camera moved or rotated): left out",
+                     frame, disagreeing->view, disagreeing->held_out_iou, disagreeing->others_iou);
+        left_out_.push_back(*disagreeing);
+        // Found again without it: the centroid rays and the body's size were pulled by it.
+        scaled_ = false;
+        scale_ = 1.0;
+        shape_ = mean_shape_;
+        fitter_ = std::make_unique<PoseFitter>(model_, rig_, shape_, options_);
+        const double check_ms = MillisecondsSince(start);
+        StartWindow(frame, std::move(views));
+        held_.back().solve_ms += check_ms;
+        return;
+      }
+      cameras_checked_ = true;
+    }
     // The other heading refitted with the measured body.
     for (size_t k = 1; k < found.size(); ++k) {
       found[k] = fitter_->Fit(usable, found[k].parameters, found[k].parameters, 0.0, options_.max_iterations);

@@ -43,6 +43,7 @@ struct TrackedFrame {
   double cost = 0;
   int iterations = 0;
   int views = 0;
+  std::vector<int> used_views;         // the indices (in the given order) of the views used
   std::vector<double> silhouette_iou;  // per view used, in the given order
   std::vector<cv::Mat> model_masks;    // the fitted model's silhouette per view used
   std::vector<cv::Mat> view_masks;     // every given view's mask, in the given order
@@ -74,6 +75,18 @@ class Tracker {
   // The prior, once built; nullptr otherwise.
   const PhysicsPrior* Physics() const { return physics_.get(); }
 
+  // A view left out for good because its silhouettes disagree with the others': fitted to the
+  // others, the model covers it far worse than it covers them (a camera moved or rotated since
+  // its calibration). Checked on the first frame the person is found on with 3 or more views,
+  // again after each view left out.
+  struct LeftOutView {
+    int view = 0;                 // index in the order Track() is given views
+    double held_out_iou = 0;      // its IoU with the model fitted to the other views
+    double others_iou = 0;        // the mean IoU of that model with the other views
+    int frame = 0;                // the frame it was found on
+  };
+  const std::vector<LeftOutView>& LeftOutViews() const { return left_out_; }
+
   // The body being tracked: the model's mean until measured.
   const BodyShape& Shape() const { return shape_; }
   // The uniform bone-length scale measured on the first frame found (1 until then).
@@ -104,6 +117,12 @@ class Tracker {
   // The best fit of the first frame and, when there is one, the best fit facing at least 90°
   // away from it.
   std::vector<PoseFitResult> Initialise(const std::vector<const SilhouetteView*>& views, int* iterations) const;
+  // The views of a frame the fit uses: not empty, not left out.
+  std::vector<const SilhouetteView*> Usable(const std::vector<SilhouetteView>& views, std::vector<int>* indices = nullptr) const;
+  // Leave-one-out over the usable views from `parameters`: of the views whose silhouettes
+  // disagree with the others' (LeftOutView), the worst; none when as many disagree as agree.
+  std::optional<LeftOutView> DisagreeingView(int frame, const std::vector<SilhouetteView>& views,
+                                             const Eigen::VectorXd& parameters, int* iterations);
   // Picks the bone-length scale that fits `views` best from `parameters`; updates the body and
   // the fitter and returns the pose refitted with it.
   Eigen::VectorXd MeasureScale(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
@@ -130,6 +149,8 @@ class Tracker {
   double scale_ = 1.0;
   bool scaled_ = false;
   bool body_fitted_ = false;
+  bool cameras_checked_ = false;
+  std::vector<LeftOutView> left_out_;
   std::unique_ptr<PoseFitter> fitter_;
   Mesh mesh_;
   std::optional<Eigen::VectorXd> previous_, before_previous_;

@@ -63,6 +63,11 @@ struct TrackerOptions {
   // A frame whose mean silhouette IoU falls below this is reported lost; the next frame is
   // initialised afresh.
   double lost_iou = 0.45;
+  // The camera check, on the first frame the person is found (3 or more views): each view is
+  // held out in turn and the model fitted to the others; a view whose IoU with that model is
+  // below this fraction of the others' mean IoU disagrees with them (a camera moved or rotated
+  // since calibration) and is left out for the rest of the run. 0 turns the check off.
+  double camera_check_ratio = 0.5;
   int threads = 0;  // 0: all cores
 
   bool Check() const;  // logs each violated constraint and returns false

@@ -276,6 +276,34 @@ TEST(CalibrationTest, MissingFileIsAnInputError) {
   }
 }
 
+// A tracker reading a rig with one broken camera leaves that camera out and says why.
+TEST(CalibrationTest, LenientReadLeavesOutABrokenCameraAndSaysWhy) {
+  const std::filesystem::path folder = TestFolder();
+  const std::string broken =
+      ReplaceLine(CameraSection("cam_02", "cam02"), "translation", "translation = [nan, 0.0, 1.0]");
+  const std::filesystem::path path =
+      WriteText(folder, "one_broken.toml", CameraSection("cam_01", "cam01") + broken + CameraSection("cam_03", "cam03"));
+  EXPECT_THROW(ReadCalibrationToml(path), InputError);
+  std::vector<std::string> rejected;
+  const Calibration calibration = ReadCalibrationToml(path, &rejected);
+  ASSERT_EQ(calibration.cameras.size(), 2u);
+  EXPECT_EQ(calibration.cameras[0].name, "cam01");
+  EXPECT_EQ(calibration.cameras[1].name, "cam03");
+  ASSERT_EQ(rejected.size(), 1u);
+  EXPECT_THAT(rejected[0], AllOf(HasSubstr("one_broken.toml"), HasSubstr("[cam_02]"), HasSubstr("translation"),
+                                 HasSubstr("finite")));
+  // Every camera broken: still an error, naming the file and the first problem.
+  const std::filesystem::path all_broken = WriteText(folder, "all_broken.toml", broken);
+  rejected.clear();
+  try {
+    ReadCalibrationToml(all_broken, &rejected);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& error) {
+    EXPECT_THAT(error.what(), AllOf(HasSubstr("all_broken.toml"), HasSubstr("no usable camera"), HasSubstr("finite")));
+  }
+  std::filesystem::remove_all(folder);
+}
+
 // One malformed file and the words its error message must contain (besides the file name).
 struct BadInput {
   std::string test_name;

@@ -14,6 +14,7 @@
 #include "model/retarget.h"
 #include "tracking/evaluation.h"
 #include "tests/tracking/default_model.h"
+#include "tests/tracking/rendered_walk.h"
 
 namespace mocap {
 namespace {
@@ -22,6 +23,8 @@ namespace fs = std::filesystem;
 
 using testing::DefaultModel;
 using testing::DefaultRig;
+using testing::FastTrackerOptions;
+using testing::RenderRingWalk;
 using testing::kSource;
 
 TEST(PoseFitterTest, PointJacobianMatchesFiniteDifferences) {
@@ -141,29 +144,14 @@ TEST(SilhouetteViewTest, OutsideDistanceAndItsGradient) {
 // A rendered walk seen by six cameras, tracked from nothing: the person is found and followed.
 TEST(TrackerTest, FollowsARenderedWalkFromTheSilhouettesAlone) {
   const BodyModel& model = DefaultModel();
-  const BodyShape shape = BodyShape::Mean(model);
-  RetargetedClip clip = RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, shape, 30);
-  std::vector<Pose> poses(clip.poses.begin() + 10, clip.poses.begin() + 18);
-  CentreMotion(Eigen::Vector2d(0.3, -0.2), &poses);
-  RingRigOptions ring;
-  ring.num_cameras = 6;
-  ring.radius_m = 3.5;
-  ring.width_px = 270;
-  ring.height_px = 480;
   const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_test_" + std::to_string(::getpid()));
   fs::remove_all(folder);
-  SequenceRenderOptions render;
-  render.threads = 2;
-  RenderSequence(model, shape, poses, RingRig(ring), render, folder / "seq", false);
-
-  // Fewer size candidates and initial iterations than the defaults keep the test fast (it also
-  // runs under the sanitizers).
-  TrackerOptions options;
-  options.working_scale = 1.0;
-  options.heading_candidates = 8;
-  options.scale_candidates = 5;
-  options.init_iterations = 20;
-  const SequenceTrackStats stats = TrackSequence(folder / "seq", folder / "track", model, DefaultRig(), options, 0, 0);
+  RenderRingWalk(folder / "seq", 10, 8);
+  const TrackerOptions options = FastTrackerOptions();
+  TrackJob job;
+  job.sequence = folder / "seq";
+  job.out = folder / "track";
+  const SequenceTrackStats stats = TrackSequence(job, model, DefaultRig(), options);
   EXPECT_EQ(stats.frames, 8);
   EXPECT_EQ(stats.tracked, 8);
   const Evaluation evaluation = Evaluate(ReadGroundTruth(folder / "seq"), ReadTrack(folder / "track"), {});

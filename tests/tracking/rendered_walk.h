@@ -1,0 +1,45 @@
+// A short stretch of the shipped CMU walk on the default model's mean body, rendered through a
+// six-camera ring into a sequence folder; shared by the tests that track it.
+#pragma once
+
+#include <filesystem>
+#include <vector>
+
+#include "capture/camera_rig.h"
+#include "capture/sequence_render.h"
+#include "model/retarget.h"
+#include "tracking/tracker_options.h"
+#include "tests/tracking/default_model.h"
+
+namespace mocap::testing {
+
+// Renders frames [first, first + count) of 12_03_walk (30 fps) centred near the origin into
+// `folder` (calibration.toml, masks/, groundtruth/), at 270x480 per camera.
+inline void RenderRingWalk(const std::filesystem::path& folder, int first, int count) {
+  const BodyModel& model = DefaultModel();
+  const BodyShape shape = BodyShape::Mean(model);
+  RetargetedClip clip = RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, shape, 30);
+  std::vector<Pose> poses(clip.poses.begin() + first, clip.poses.begin() + first + count);
+  CentreMotion(Eigen::Vector2d(0.3, -0.2), &poses);
+  RingRigOptions ring;
+  ring.num_cameras = 6;
+  ring.radius_m = 3.5;
+  ring.width_px = 270;
+  ring.height_px = 480;
+  SequenceRenderOptions render;
+  render.threads = 2;
+  RenderSequence(model, shape, poses, RingRig(ring), render, folder, false);
+}
+
+// Tracker settings that keep a test fast (it also runs under the sanitizers): fewer size
+// candidates and initial iterations than the defaults, at the rendered resolution.
+inline TrackerOptions FastTrackerOptions() {
+  TrackerOptions options;
+  options.working_scale = 1.0;
+  options.heading_candidates = 8;
+  options.scale_candidates = 5;
+  options.init_iterations = 20;
+  return options;
+}
+
+}  // namespace mocap::testing
