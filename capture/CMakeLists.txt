@@ -20,6 +20,7 @@ add_library(mocap_capture
   multi_camera_reader.cc
   sequence.cc
   sequence_render.cc
+  frame_silhouettes.cc
   sequence_silhouettes.cc
   silhouette.cc
   visual_hull.cc

@@ -17,6 +17,7 @@
 #include "capture/mask_noise.h"
 #include "capture/multi_camera_reader.h"
 #include "capture/sequence.h"
+#include "capture/frame_silhouettes.h"
 #include "capture/visual_hull.h"
 #include "core/config.h"
 #include "core/error.h"
@@ -37,18 +38,12 @@ double Median(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
-// Everything one camera needs for the second pass.
+// One camera's bookkeeping over both passes (what its masks are made with is apart, in a
+// CameraSilhouetteModel).
 struct CameraWork {
   std::string name;
-  cv::Size frame_size;
-  cv::Size working_size;
-  Camera working_camera;  // the calibration at the working size
-  cv::Mat person_region;
-  cv::Rect region_box;  // bounding box of person_region (empty: the whole image)
   BackgroundModel plate;
   BackgroundModel temporal;
-  BackgroundModel background;  // the one used: plate, temporal or both combined
-  std::unique_ptr<Mog2Silhouettes> mog2;
   std::vector<cv::Mat> samples;   // frames for the temporal model, at the working size
   std::vector<double> decode_ms;  // per frame decoded in the first pass
   bool has_reference = false;
@@ -57,27 +52,20 @@ struct CameraWork {
   CameraSilhouetteStats stats;
 };
 
-cv::Mat ToWorking(const cv::Mat& image, cv::Size size) {
-  if (image.size() == size) return image;
-  cv::Mat resized;
-  cv::resize(image, resized, size, 0, 0, cv::INTER_AREA);
-  return resized;
-}
-
 // Where the person was while the temporal model's frames were taken, per camera: each frame's
 // silhouettes against the temporal background, cut by the visual hull, and the union of the
 // hull's projections over all those frames, grown by `margin_px`. Empty masks when the cameras
 // agreed on too little to say.
-std::vector<cv::Mat> PersonFootprints(const std::vector<CameraWork>& work, const VisualHullFilter& hull,
-                                      const SilhouetteOptions& options, int margin_px) {
+std::vector<cv::Mat> PersonFootprints(const std::vector<CameraWork>& work, const std::vector<CameraSilhouetteModel>& models,
+                                      const VisualHullFilter& hull, const SilhouetteOptions& options, int margin_px) {
   size_t samples = work.front().samples.size();
   for (const CameraWork& camera : work) samples = std::min(samples, camera.samples.size());
   std::vector<uchar> visited(hull.VoxelCount(), 0);
   for (size_t s = 0; s < samples; ++s) {
     std::vector<cv::Mat> masks;
-    for (const CameraWork& camera : work) {
-      masks.push_back(CleanSilhouette(ForegroundMask(camera.samples[s], camera.temporal, options, camera.region_box),
-                                      camera.person_region, options));
+    for (size_t c = 0; c < work.size(); ++c) {
+      masks.push_back(CleanSilhouette(ForegroundMask(work[c].samples[s], work[c].temporal, options, models[c].region_box),
+                                      models[c].person_region, options));
     }
     const std::vector<uchar> occupied = hull.Vote(masks);
     for (size_t v = 0; v < visited.size(); ++v) visited[v] |= occupied[v];
@@ -171,28 +159,14 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
 
   // Pass 1, a thread per camera: sizes, regions, plates, and the frames of the temporal model.
   std::vector<CameraWork> work(num_cameras);
+  std::vector<CameraSilhouetteModel> models(num_cameras);
   const SteadyTime background_start = std::chrono::steady_clock::now();
   ParallelFor(num_cameras, options.threads, [&](int c) {
     CameraWork& camera = work[c];
     camera.name = names[c];
     camera.stats.name = names[c];
     std::unique_ptr<FrameSource> source = open_source(c);
-    camera.frame_size = source->FrameSize();
-    const auto scaled = [&](double scale) {
-      return cv::Size(std::max(1, static_cast<int>(std::lround(camera.frame_size.width * scale))),
-                      std::max(1, static_cast<int>(std::lround(camera.frame_size.height * scale))));
-    };
-    camera.working_size = scaled(silhouette.working_scale);
-    const Camera& calibrated = calibration.cameras[c];
-    camera.working_camera = ResizeCameraImage(calibrated, camera.working_size.width, camera.working_size.height);
-    if (silhouette.region_radius_m > 0) {
-      camera.person_region = PersonRegion(calibrated, focus_in_world, info.world_up, silhouette.region_radius_m,
-                                          silhouette.region_half_height_m, silhouette.working_scale);
-      if (camera.person_region.size() != camera.working_size) {
-        cv::resize(camera.person_region, camera.person_region, camera.working_size, 0, 0, cv::INTER_NEAREST);
-      }
-    }
-    if (!camera.person_region.empty()) camera.region_box = cv::boundingRect(camera.person_region);
+    models[c] = PrepareCameraSilhouettes(calibration.cameras[c], source->FrameSize(), focus_in_world, info.world_up, silhouette);
     camera.has_reference = !reference_masks.empty() && fs::is_directory(reference_masks / names[c]);
 
     // Frames spread over the wanted range for the temporal model; every frame is decoded once
@@ -214,7 +188,7 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
       camera.decode_ms.push_back(MillisecondsSince(decode_start));
       while (next_sample < sample_frames.size() && sample_frames[next_sample] < frame.index) ++next_sample;
       if (next_sample < sample_frames.size() && sample_frames[next_sample] == frame.index) {
-        camera.samples.push_back(ToWorking(frame.image, camera.working_size).clone());
+        camera.samples.push_back(ToWorkingSize(frame.image, models[c].working_size).clone());
         ++next_sample;
       }
     }
@@ -224,7 +198,7 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
     if (options.use_plates && plate_path) {
       const cv::Mat image = cv::imread(plate_path->string(), cv::IMREAD_COLOR);
       if (image.empty()) throw InputError(plate_path->string() + ": unreadable background plate");
-      camera.plate = BackgroundFromPlate(image, camera.working_size, silhouette.plate_noise);
+      camera.plate = BackgroundFromPlate(image, models[c].working_size, silhouette.plate_noise);
     }
     if (options.use_temporal && camera.samples.size() >= 3) {
       camera.temporal = TemporalBackground(camera.samples, silhouette.min_noise, silhouette.max_noise);
@@ -232,18 +206,7 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
   });
 
   // Agreement between cameras, when there are enough of them to disagree.
-  std::unique_ptr<VisualHullFilter> hull;
-  if (silhouette.hull_voxel_m > 0 && silhouette.region_radius_m > 0 && num_cameras >= 3) {
-    VisualHullOptions hull_options;
-    hull_options.voxel_m = silhouette.hull_voxel_m;
-    hull_options.radius_m = silhouette.region_radius_m;
-    hull_options.half_height_m = silhouette.region_half_height_m;
-    hull_options.allowed_misses = silhouette.hull_allowed_misses;
-    hull_options.min_views = std::min(silhouette.hull_min_views, num_cameras);
-    std::vector<Camera> working_cameras;
-    for (const CameraWork& camera : work) working_cameras.push_back(camera.working_camera);
-    hull = std::make_unique<VisualHullFilter>(working_cameras, focus_in_world, info.world_up, hull_options);
-  }
+  const std::unique_ptr<VisualHullFilter> hull = MakeAgreementFilter(models, focus_in_world, info.world_up, silhouette);
 
   // Where the person was while the temporal model's frames were taken: the plate is trusted
   // there (a person who stays in a place enters the median) and the median elsewhere.
@@ -251,13 +214,14 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
   const bool combine = std::all_of(work.begin(), work.end(), [](const CameraWork& camera) {
     return !camera.plate.Empty() && !camera.temporal.Empty();
   });
-  if (combine && hull) plate_regions = PersonFootprints(work, *hull, silhouette, /*margin_px=*/12);
+  if (combine && hull) plate_regions = PersonFootprints(work, models, *hull, silhouette, /*margin_px=*/12);
   ParallelFor(num_cameras, options.threads, [&](int c) {
     CameraWork& camera = work[c];
-    cv::Mat region = !plate_regions[c].empty()      ? plate_regions[c]
-                     : !camera.person_region.empty() ? camera.person_region
-                                                     : cv::Mat(camera.working_size, CV_8U, cv::Scalar(255));
-    camera.background = CombineBackgrounds(camera.plate, camera.temporal, region);
+    CameraSilhouetteModel& model = models[c];
+    cv::Mat region = !plate_regions[c].empty()     ? plate_regions[c]
+                     : !model.person_region.empty() ? model.person_region
+                                                    : cv::Mat(model.working_size, CV_8U, cv::Scalar(255));
+    model.background = CombineBackgrounds(camera.plate, camera.temporal, region);
     camera.stats.background = !camera.plate.Empty() && !camera.temporal.Empty() ? "plate+temporal"
                               : !camera.plate.Empty()                           ? "plate"
                                                                                 : "temporal";
@@ -266,8 +230,8 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
       std::vector<cv::Mat> training = camera.samples;
       if (!camera.plate.Empty()) training.assign(5, camera.plate.colour);
       if (training.empty()) throw InputError(sequence.string() + ": camera " + names[c] + " has no frames to train MOG2 on");
-      camera.mog2 = std::make_unique<Mog2Silhouettes>(training, silhouette);
-    } else if (camera.background.Empty()) {
+      model.mog2 = std::make_unique<Mog2Silhouettes>(training, silhouette);
+    } else if (model.background.Empty()) {
       throw InputError(sequence.string() + ": camera " + names[c] +
                        " has no background: no plate in background/ and too few frames for a temporal model");
     }
@@ -281,22 +245,11 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
   MultiCameraReader reader(std::move(sources), MultiCameraReaderOptions{});
   SequenceSilhouetteStats stats;
   std::vector<double> silhouette_ms;
-  std::vector<cv::Mat> masks(num_cameras);
   while (std::optional<FrameGroup> group = reader.Next()) {
     if (last_frame_wanted >= 0 && group->index >= last_frame_wanted) break;
     if (!wanted(group->index)) continue;
     const SteadyTime start = std::chrono::steady_clock::now();
-    ParallelFor(num_cameras, options.threads, [&](int c) {
-      masks[c].release();
-      const Frame& frame = group->frames[c];
-      if (frame.status != FrameStatus::kOk) return;
-      CameraWork& camera = work[c];
-      const cv::Mat image = ToWorking(frame.image, camera.working_size);
-      masks[c] = camera.mog2 ? camera.mog2->Apply(image, camera.person_region)
-                             : CleanSilhouette(ForegroundMask(image, camera.background, silhouette, camera.region_box),
-                                               camera.person_region, silhouette);
-    });
-    if (hull) masks = hull->Apply(masks);
+    const std::vector<cv::Mat> masks = FrameMasks(group->frames, &models, hull.get(), silhouette, options.threads);
     silhouette_ms.push_back(MillisecondsSince(start));
     ParallelFor(num_cameras, options.threads, [&](int c) {
       CameraWork& camera = work[c];
@@ -306,8 +259,8 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
         return;
       }
       cv::Mat full = masks[c];
-      if (full.size() != camera.frame_size) {
-        cv::resize(masks[c], full, camera.frame_size, 0, 0, cv::INTER_LINEAR);
+      if (full.size() != models[c].frame_size) {
+        cv::resize(masks[c], full, models[c].frame_size, 0, 0, cv::INTER_LINEAR);
         full = full > 127;
       }
       WritePng(full, MaskFile(out, camera.name, group->index));
