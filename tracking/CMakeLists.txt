@@ -20,6 +20,7 @@ add_library(mocap_tracking
   silhouette_terms.cc
   silhouette_view.cc
   track_sequence.cc
+  track_writer.cc
   tracker.cc
   tracker_options.cc
   track_plots.cc

@@ -9,6 +9,7 @@
 #include "model/rig.h"
 #include "tracking/physics_options.h"
 #include "tracking/tracker_options.h"
+#include "tracking/track_writer.h"
 
 namespace mocap {
 
@@ -24,22 +25,6 @@ struct TrackJob {
   // is compared with them (fit.holdout_iou; summary "holdout"). Empty: every camera fits.
   std::string holdout_camera;
   const PhysicsOptions* physics = nullptr;  // the physics prior when set
-};
-
-struct SequenceTrackStats {
-  int frames = 0;
-  int tracked = 0;
-  int lost = 0;
-  int without_silhouette = 0;
-  double read_ms = 0;    // per frame: masks read and distance transforms
-  double solve_ms = 0;   // per frame: fitting
-  double iou_ms = 0;     // per frame: model silhouettes for the IoU check
-  double write_ms = 0;   // per frame: JSON
-  double seconds = 0;
-  // With a held-out camera: the IoU of the model with its silhouette over the tracked frames
-  // where it has one (mean, median, lowest); -1 without.
-  double holdout_mean_iou = -1, holdout_median_iou = -1, holdout_min_iou = -1;
-  int input_problems = 0;  // entries of summary.json "input_problems"
 };
 
 // Tracks a sequence folder's masks (<masks_dir>/<camera>/<frame>.png, by default the
