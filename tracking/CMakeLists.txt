@@ -19,6 +19,7 @@ add_library(mocap_tracking
   pose_fitter.cc
   silhouette_terms.cc
   silhouette_view.cc
+  track_live.cc
   track_sequence.cc
   track_writer.cc
   tracker.cc

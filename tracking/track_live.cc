@@ -1,0 +1,204 @@
+#include "tracking/track_live.h"
+
+#include <chrono>
+#include <cmath>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "capture/background_model.h"
+#include "capture/camera_rig.h"
+#include "capture/frame_silhouettes.h"
+#include "capture/multi_camera_reader.h"
+#include "core/calibration.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "tracking/tracker.h"
+
+namespace mocap {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// The calibrated camera of each source, sized to the source's frames (a uniform resampling, as
+// when a camera delivers a smaller mode than it was calibrated at).
+std::vector<Camera> MatchCameras(const LiveTrackJob& job, const Calibration& calibration,
+                                 const std::vector<std::unique_ptr<FrameSource>>& sources) {
+  const std::string file = job.calibration.string();
+  if (!job.camera_names.empty() && job.camera_names.size() != sources.size()) {
+    throw InputError("track: " + std::to_string(sources.size()) + " cameras but " + std::to_string(job.camera_names.size()) +
+                     " names given for them");
+  }
+  if (job.camera_names.empty() && sources.size() > calibration.cameras.size()) {
+    throw InputError(file + ": " + std::to_string(calibration.cameras.size()) + " cameras calibrated, " +
+                     std::to_string(sources.size()) + " given");
+  }
+  std::vector<Camera> cameras;
+  for (size_t i = 0; i < sources.size(); ++i) {
+    const Camera* camera = job.camera_names.empty() ? &calibration.cameras[i] : calibration.Find(job.camera_names[i]);
+    if (camera == nullptr) throw InputError(file + ": no camera named '" + job.camera_names[i] + "'");
+    const cv::Size size = sources[i]->FrameSize();
+    const double sx = size.width / static_cast<double>(camera->intrinsics.width_px);
+    const double sy = size.height / static_cast<double>(camera->intrinsics.height_px);
+    if (std::abs(sx - sy) > 0.005 * std::max(sx, sy)) {
+      throw InputError(sources[i]->Name() + ": frames of " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                       ", but camera '" + camera->name + "' of " + file + " was calibrated at " +
+                       std::to_string(camera->intrinsics.width_px) + "x" + std::to_string(camera->intrinsics.height_px) +
+                       " (another aspect ratio)");
+    }
+    cameras.push_back(size.width == camera->intrinsics.width_px && size.height == camera->intrinsics.height_px
+                          ? *camera
+                          : ResizeCameraImage(*camera, size.width, size.height));
+  }
+  return cameras;
+}
+
+std::optional<fs::path> FindPlate(const fs::path& folder, const std::string& camera) {
+  for (const char* extension : {".png", ".jpg", ".jpeg"}) {
+    const fs::path path = folder / (camera + extension);
+    if (fs::exists(path)) return path;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_ptr<FrameSource>> sources,
+                             const BodyModel& model, const Rig& rig, const TrackerOptions& options,
+                             const SilhouetteOptions& silhouettes) {
+  if (!options.Check() || !silhouettes.Check()) throw InputError("track: invalid tracker or silhouette options (see above)");
+  if (sources.empty()) throw InputError("track: no cameras given");
+  if (job.backgrounds.empty() && job.empty_frames < 3) {
+    throw InputError("track: without background plates at least 3 empty-scene frames are needed");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::string> rejected;
+  const Calibration calibration = ReadCalibrationToml(job.calibration, &rejected);
+  for (const std::string& problem : rejected) spdlog::warn("{} (that camera cannot be used)", problem);
+  Calibration cameras;
+  cameras.cameras = MatchCameras(job, calibration, sources);
+  const int num_cameras = static_cast<int>(sources.size());
+  std::vector<std::string> names, sources_named;
+  for (const Camera& camera : cameras.cameras) names.push_back(camera.name);
+  for (const auto& source : sources) sources_named.push_back(source->Name());
+  const Eigen::Vector3d up = job.world_up.normalized();
+  const Eigen::Vector3d focus = RigFocus(cameras);
+
+  std::vector<CameraSilhouetteModel> models(num_cameras);
+  for (int c = 0; c < num_cameras; ++c) {
+    models[c] = PrepareCameraSilhouettes(cameras.cameras[c], sources[c]->FrameSize(), focus, up, silhouettes);
+  }
+  MultiCameraReader reader(std::move(sources), MultiCameraReaderOptions{});
+  const double fps = reader.Fps() > 0 ? reader.Fps() : 30;
+
+  // The empty scene: plates, or the first frames.
+  std::string background;
+  if (!job.backgrounds.empty()) {
+    for (int c = 0; c < num_cameras; ++c) {
+      const std::optional<fs::path> plate = FindPlate(job.backgrounds, names[c]);
+      if (!plate) throw InputError(job.backgrounds.string() + ": no plate " + names[c] + ".png or .jpg of the empty scene");
+      const cv::Mat image = cv::imread(plate->string(), cv::IMREAD_COLOR);
+      if (image.empty()) throw InputError(plate->string() + ": unreadable background plate");
+      models[c].background = BackgroundFromPlate(image, models[c].working_size, silhouettes.plate_noise);
+    }
+    background = "plates in " + job.backgrounds.string();
+  } else {
+    spdlog::info("track: keep the scene empty: the first {} frames are its background", job.empty_frames);
+    std::vector<std::vector<cv::Mat>> empty(num_cameras);
+    for (int k = 0; k < job.empty_frames; ++k) {
+      const std::optional<FrameGroup> group = reader.Next();
+      if (!group) break;
+      for (int c = 0; c < num_cameras; ++c) {
+        if (group->frames[c].status == FrameStatus::kOk) {
+          empty[c].push_back(ToWorkingSize(group->frames[c].image, models[c].working_size).clone());
+        }
+      }
+    }
+    for (int c = 0; c < num_cameras; ++c) {
+      if (empty[c].size() < 3) {
+        throw InputError(sources_named[c] + ": fewer than 3 frames of the empty scene (" + std::to_string(empty[c].size()) + ")");
+      }
+      models[c].background = TemporalBackground(empty[c], silhouettes.min_noise, silhouettes.max_noise);
+    }
+    background = "the first " + std::to_string(job.empty_frames) + " frames, taken as the empty scene";
+  }
+  const std::unique_ptr<VisualHullFilter> agreement = MakeAgreementFilter(models, focus, up, silhouettes);
+
+  const Calibration working = ScaleCalibration(cameras, options.working_scale);
+  Tracker tracker(model, rig, BodyShape::Mean(model), options, up);
+  if (job.physics != nullptr) tracker.EnablePhysics(*job.physics, fps);
+  TrackWriterSetup setup;
+  setup.out = job.out;
+  setup.overlay_folder = job.overlay_folder;
+  setup.fps = fps;
+  setup.camera_names = names;
+  setup.physics = job.physics;
+  TrackWriter writer(model, rig, setup);
+  for (const std::string& problem : rejected) {
+    writer.Problems().AddWhole({{"problem", "calibration section unusable"}, {"detail", problem}});
+  }
+  Progress progress("track", "frames", job.max_frames);
+  const auto write = [&](const TrackedFrame& tracked) {
+    writer.Write(tracked, tracker);
+    progress.Advance(1);
+  };
+  int frame = 0;
+  int first_group = -1;
+  const auto tracking_start = std::chrono::steady_clock::now();
+  while (job.max_frames <= 0 || frame < job.max_frames) {
+    if (job.stop != nullptr && job.stop->load()) {
+      spdlog::info("track: stopped after {} frames", frame);
+      break;
+    }
+    const std::optional<FrameGroup> group = reader.Next();
+    if (!group) break;
+    if (first_group < 0) first_group = group->index;
+    frame = group->index - first_group;
+    const auto stage = std::chrono::steady_clock::now();
+    const std::vector<cv::Mat> masks = FrameMasks(group->frames, &models, agreement.get(), silhouettes, options.threads);
+    std::vector<std::unique_ptr<SilhouetteView>> loaded(num_cameras);
+    ParallelFor(num_cameras, options.threads, [&](int c) {
+      const Camera& small = working.cameras[c];
+      cv::Mat mask(small.intrinsics.height_px, small.intrinsics.width_px, CV_8U, cv::Scalar(0));
+      if (!masks[c].empty()) cv::resize(masks[c], mask, mask.size(), 0, 0, cv::INTER_AREA);
+      loaded[c] = std::make_unique<SilhouetteView>(small, mask, options.contour_samples);
+    });
+    std::vector<SilhouetteView> views;
+    for (int c = 0; c < num_cameras; ++c) {
+      views.push_back(std::move(*loaded[c]));
+      const Frame& delivered = group->frames[c];
+      if (delivered.status != FrameStatus::kOk) {
+        writer.Problems().Add(names[c], "no frame from the camera", delivered.reason, frame);
+      }
+    }
+    writer.AddReadMilliseconds(MillisecondsSince(stage));
+    for (const TrackedFrame& tracked : tracker.Track(frame, std::move(views))) write(tracked);
+    ++frame;
+  }
+  for (const TrackedFrame& tracked : tracker.Finish()) write(tracked);
+  progress.Finish();
+  const double tracking_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tracking_start).count();
+  reader.Stop();
+  nlohmann::json read = nlohmann::json::array();
+  for (const CameraReadStats& camera : reader.Stats()) {
+    read.push_back({{"camera", camera.name},
+                    {"frames_read", camera.frames_read},
+                    {"frames_corrupt", camera.frames_corrupt},
+                    {"frames_dropped", camera.frames_dropped},
+                    {"groups_missing", camera.groups_missing},
+                    {"end", camera.end_reason}});
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return writer.Finish(tracker, options, seconds,
+                       {{"sources", sources_named},
+                        {"live", reader.IsLive()},
+                        {"calibration", job.calibration.string()},
+                        {"silhouettes", "made while tracking; background: " + background},
+                        {"reading", read},
+                        {"rates", {{"camera_fps", fps}, {"tracked_fps", frame / std::max(1e-9, tracking_seconds)}}}});
+}
+
+}  // namespace mocap
