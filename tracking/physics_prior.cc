@@ -20,9 +20,6 @@ DynamicsResidual::DynamicsResidual(DynamicsResidualData data_in)
     : data(std::move(data_in)), edges(FrictionPyramidEdges(data.world_up, data.friction_coefficient)) {
   if (data.body == nullptr) throw std::invalid_argument("DynamicsResidual: no body");
   const int n = data.body->num_coordinates;
-  if (data.before_previous.size() != n || data.previous.size() != n) {
-    throw std::invalid_argument("DynamicsResidual: previous frames of the wrong size");
-  }
   if (data.previous_joint_torques.size() != 0 && data.previous_joint_torques.size() != n - 6) {
     throw std::invalid_argument("DynamicsResidual: previous joint torques of the wrong size");
   }
@@ -37,7 +34,7 @@ int DynamicsResidual::NumResiduals() const {
 ceres::CostFunction* DynamicsResidual::Create(DynamicsResidualData data) {
   auto* functor = new DynamicsResidual(std::move(data));
   auto* cost = new ceres::DynamicAutoDiffCostFunction<DynamicsResidual, kStride>(functor);
-  cost->AddParameterBlock(functor->data.body->num_coordinates);
+  for (int frame = 0; frame < 3; ++frame) cost->AddParameterBlock(functor->data.body->num_coordinates);
   if (!functor->data.contacts.empty()) cost->AddParameterBlock(4 * static_cast<int>(functor->data.contacts.size()));
   cost->SetNumResiduals(functor->NumResiduals());
   return cost;
@@ -52,6 +49,7 @@ ceres::CostFunction* NoSlipResidual::Create(const ArticulatedBody* body, std::ve
                                             double scale) {
   auto* functor = new NoSlipResidual(body, std::move(contacts), scale);
   auto* cost = new ceres::DynamicAutoDiffCostFunction<NoSlipResidual, kStride>(functor);
+  cost->AddParameterBlock(body->num_coordinates);
   cost->AddParameterBlock(body->num_coordinates);
   cost->SetNumResiduals(3 * static_cast<int>(functor->contacts.size()));
   return cost;
@@ -125,8 +123,6 @@ bool PhysicsPrior::AddResiduals(ceres::Problem* problem, double* current) {
   data.body = &body_;
   data.world_up = world_up_;
   data.frame_time_s = 1 / fps_;
-  data.before_previous = history_[history_.size() - 2];
-  data.previous = history_.back();
   data.contacts = ActiveContacts();
   data.previous_joint_torques = latest_joint_torques_;
   data.friction_coefficient = options_.contacts.friction_coefficient;
@@ -135,19 +131,24 @@ bool PhysicsPrior::AddResiduals(ceres::Problem* problem, double* current) {
   data.smoothness_scale = std::sqrt(weights.torque_smoothness_weight);
   const std::vector<ActiveContact> contacts = data.contacts;
   ceres::LossFunction* loss = weights.dynamics_loss_scale > 0 ? new ceres::CauchyLoss(weights.dynamics_loss_scale) : nullptr;
-  std::vector<double*> blocks = {current};
+  // The two final frames before this one take part as constants.
+  double* before = history_[history_.size() - 2].data();
+  double* previous = history_.back().data();
+  std::vector<double*> blocks = {before, previous, current};
   if (!contacts.empty()) {
     if (force_parameters_.size() != 4 * contacts.size()) force_parameters_.assign(4 * contacts.size(), 0.0);
     blocks.push_back(force_parameters_.data());
   }
   problem->AddResidualBlock(DynamicsResidual::Create(std::move(data)), loss, blocks);
+  problem->SetParameterBlockConstant(before);
+  problem->SetParameterBlockConstant(previous);
   if (!contacts.empty()) {
     for (size_t k = 0; k < force_parameters_.size(); ++k) {
       problem->SetParameterLowerBound(force_parameters_.data(), static_cast<int>(k), 0.0);
     }
     if (weights.no_slip_weight > 0) {
       problem->AddResidualBlock(
-          NoSlipResidual::Create(&body_, contacts, std::sqrt(weights.no_slip_weight) / kSlideUnitM), nullptr, current);
+          NoSlipResidual::Create(&body_, contacts, std::sqrt(weights.no_slip_weight) / kSlideUnitM), nullptr, previous, current);
     }
   }
   return true;

@@ -42,10 +42,10 @@ struct DynamicsResidualData {
   const ArticulatedBody* body = nullptr;
   Eigen::Vector3d world_up = Eigen::Vector3d::UnitZ();
   double frame_time_s = 1.0 / 30;
-  Eigen::VectorXd before_previous;  // q_{t−2}
-  Eigen::VectorXd previous;         // q_{t−1}
+  // Where each contact pushes, fixed for the solve (at the middle frame).
   std::vector<ActiveContact> contacts;
-  // Joint torques (entries 6.. of τ) at t−2, for the smoothness rows; empty leaves them out.
+  // Joint torques (entries 6.. of τ) at the frame before the middle, for the smoothness rows;
+  // empty leaves them out.
   Eigen::VectorXd previous_joint_torques;
   double friction_coefficient = 0.8;
   // Square roots of the terms' weights, applied to the rows.
@@ -54,8 +54,11 @@ struct DynamicsResidualData {
   double smoothness_scale = 1;
 };
 
+// Inverse dynamics at the middle of three consecutive frames (central differences).
 // Rows: 6 root, then n−6 torque, then n−6 smoothness (when previous_joint_torques is set).
-// Parameter blocks: q_t (n) and, with contacts, the pyramid weights (4 per contact, >= 0, N).
+// Parameter blocks: the three frames' coordinates (n each; the tracker holds the first two
+// constant, the refiner frees them) and, with contacts, the pyramid weights (4 per contact,
+// >= 0, N).
 struct DynamicsResidual {
   explicit DynamicsResidual(DynamicsResidualData data);
 
@@ -70,7 +73,8 @@ struct DynamicsResidual {
   std::array<Eigen::Vector3d, 4> edges;
 };
 
-// Rows: 3 per contact, the point's displacement from t−1 (point_in_world) to t, scaled.
+// Rows: 3 per contact, the contact point's displacement from one frame to the next, scaled.
+// Parameter blocks: the two frames' coordinates.
 struct NoSlipResidual {
   NoSlipResidual(const ArticulatedBody* body, std::vector<ActiveContact> contacts, double scale);
 
@@ -135,19 +139,19 @@ bool DynamicsResidual::operator()(T const* const* parameters, T* residuals) cons
   const ArticulatedBody& body = *data.body;
   const int n = body.num_coordinates;
   const double dt = data.frame_time_s;
-  std::vector<T> before(n), previous(n), v(n), a(n), tau(n);
-  for (int i = 0; i < n; ++i) before[i] = T(data.before_previous[i]), previous[i] = T(data.previous[i]);
-  DifferentiateWindow<T>(body, before.data(), previous.data(), parameters[0], dt, v.data(), a.data());
+  std::vector<T> v(n), a(n), tau(n);
+  const T* middle = parameters[1];
+  DifferentiateWindow<T>(body, parameters[0], middle, parameters[2], dt, v.data(), a.data());
   std::vector<ExternalForce<T>> forces;
   for (size_t c = 0; c < data.contacts.size(); ++c) {
     ExternalForce<T> force;
     force.bone = data.contacts[c].bone;
     force.point_in_world = data.contacts[c].point_in_world.cast<T>();
     force.force_in_world.setZero();
-    for (int k = 0; k < 4; ++k) force.force_in_world += edges[k].cast<T>() * parameters[1][4 * c + k];
+    for (int k = 0; k < 4; ++k) force.force_in_world += edges[k].cast<T>() * parameters[3][4 * c + k];
     forces.push_back(force);
   }
-  InverseDynamics<T>(body, previous.data(), v.data(), a.data(), GravityAgainst(data.world_up), forces, tau.data());
+  InverseDynamics<T>(body, middle, v.data(), a.data(), GravityAgainst(data.world_up), forces, tau.data());
   const double weight = body.total_mass_kg * 9.81;
   for (int i = 0; i < 6; ++i) residuals[i] = T(data.root_scale / weight) * tau[i];
   for (int i = 6; i < n; ++i) residuals[i] = T(data.torque_scale / weight) * tau[i];
@@ -161,11 +165,13 @@ bool DynamicsResidual::operator()(T const* const* parameters, T* residuals) cons
 
 template <typename T>
 bool NoSlipResidual::operator()(T const* const* parameters, T* residuals) const {
-  std::vector<RigidTransform<T>> world_from_bone(body->links.size());
-  BodyTransforms(*body, parameters[0], world_from_bone.data());
+  std::vector<RigidTransform<T>> from(body->links.size()), to(body->links.size());
+  BodyTransforms(*body, parameters[0], from.data());
+  BodyTransforms(*body, parameters[1], to.data());
   for (size_t c = 0; c < contacts.size(); ++c) {
-    const Vector3<T> now = world_from_bone[contacts[c].bone] * Vector3<T>(contacts[c].point_in_bone.cast<T>());
-    for (int k = 0; k < 3; ++k) residuals[3 * c + k] = T(scale) * (now[k] - T(contacts[c].point_in_world[k]));
+    const Vector3<T> point(contacts[c].point_in_bone.cast<T>());
+    const Vector3<T> slide = to[contacts[c].bone] * point - from[contacts[c].bone] * point;
+    for (int k = 0; k < 3; ++k) residuals[3 * c + k] = T(scale) * slide[k];
   }
   return true;
 }

@@ -41,14 +41,11 @@ std::vector<ActiveContact> HeelContacts(const Eigen::VectorXd& q) {
   return contacts;
 }
 
-DynamicsResidualData DataAround(const Eigen::VectorXd& before, const Eigen::VectorXd& previous,
-                                std::vector<ActiveContact> contacts) {
+DynamicsResidualData DataWith(std::vector<ActiveContact> contacts) {
   DynamicsResidualData data;
   data.body = &DefaultBody();
   data.world_up = kUp;
   data.frame_time_s = 1 / kFps;
-  data.before_previous = before;
-  data.previous = previous;
   data.contacts = std::move(contacts);
   data.previous_joint_torques = Eigen::VectorXd::Constant(DefaultBody().num_coordinates - 6, 3.0);
   data.root_scale = 2, data.torque_scale = 0.5, data.smoothness_scale = 0.7;
@@ -72,16 +69,16 @@ TEST(PhysicsPriorTest, DynamicsResidualsByHand) {
     moved.head<3>() += Eigen::Vector3d(0.5, 0, 2.0) * t + 0.5 * GravityAgainst(kUp) * t * t;
     return moved;
   };
-  DynamicsResidualData falling = DataAround(at(0), at(1), {});
+  DynamicsResidualData falling = DataWith({});
   falling.previous_joint_torques.resize(0);
   const std::unique_ptr<ceres::CostFunction> fall(DynamicsResidual::Create(falling));
-  Eigen::VectorXd current = at(2);
+  Eigen::VectorXd first = at(0), second = at(1), third = at(2);
   EXPECT_EQ(fall->num_residuals(), n);
-  EXPECT_LT(Evaluate(*fall, {current.data()}).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT(Evaluate(*fall, {first.data(), second.data(), third.data()}).cwiseAbs().maxCoeff(), 1e-9);
   // Held still instead, the root needs the whole weight: the first up row is root_scale.
-  const std::unique_ptr<ceres::CostFunction> still(DynamicsResidual::Create(DataAround(q, q, {})));
+  const std::unique_ptr<ceres::CostFunction> still(DynamicsResidual::Create(DataWith({})));
   Eigen::VectorXd same = q;
-  const Eigen::VectorXd held = Evaluate(*still, {same.data()});
+  const Eigen::VectorXd held = Evaluate(*still, {same.data(), same.data(), same.data()});
   EXPECT_NEAR(held[2], 2.0, 1e-9);
   // Smoothness rows: torque_scale x τ and smoothness_scale x (τ − 3 N m) over the weight.
   for (int i = 6; i < n; ++i) {
@@ -90,10 +87,10 @@ TEST(PhysicsPriorTest, DynamicsResidualsByHand) {
   // Standing on both heels with each carrying half the weight straight up: root force rows 0.
   const std::vector<ActiveContact> heels = HeelContacts(q);
   ASSERT_EQ(heels.size(), 2u);
-  const std::unique_ptr<ceres::CostFunction> supported(DynamicsResidual::Create(DataAround(q, q, heels)));
+  const std::unique_ptr<ceres::CostFunction> supported(DynamicsResidual::Create(DataWith(heels)));
   // Pyramid weights: the four edges' tangential parts cancel when equal.
   std::vector<double> mix(8, weight / 8);
-  const Eigen::VectorXd left_over = Evaluate(*supported, {same.data(), mix.data()});
+  const Eigen::VectorXd left_over = Evaluate(*supported, {same.data(), same.data(), same.data(), mix.data()});
   EXPECT_LT(left_over.head<3>().norm(), 1e-9);
 }
 
@@ -101,10 +98,10 @@ TEST(PhysicsPriorTest, NoSlipResidualByHand) {
   const Eigen::VectorXd q = Standing();
   const std::vector<ActiveContact> heels = HeelContacts(q);
   const std::unique_ptr<ceres::CostFunction> cost(NoSlipResidual::Create(&DefaultBody(), heels, 100.0));
-  Eigen::VectorXd moved = q;
-  EXPECT_LT(Evaluate(*cost, {moved.data()}).norm(), 1e-12);
+  Eigen::VectorXd from = q, moved = q;
+  EXPECT_LT(Evaluate(*cost, {from.data(), moved.data()}).norm(), 1e-12);
   moved[0] += 0.01;  // the whole body 1 cm along x: every contact slides 1 cm
-  const Eigen::VectorXd slide = Evaluate(*cost, {moved.data()});
+  const Eigen::VectorXd slide = Evaluate(*cost, {from.data(), moved.data()});
   EXPECT_NEAR(slide[0], 1.0, 1e-9);
   EXPECT_NEAR(slide[3], 1.0, 1e-9);
   EXPECT_NEAR(slide[1], 0.0, 1e-9);
@@ -164,19 +161,19 @@ TEST(PhysicsPriorTest, GradientsMatchCentralDifferences) {
   std::uniform_real_distribution<double> push(50, 400);
   double worst = 0, worst_skewed = 1;
   for (int trial = 0; trial < 3; ++trial) {
-    const Eigen::VectorXd before = RandomCoordinates(&random, 0.4);
+    Eigen::VectorXd before = RandomCoordinates(&random, 0.4);
     Eigen::VectorXd previous = before, current = before;
     const Eigen::VectorXd step = 0.03 * (RandomCoordinates(&random, 0.4) - before);
     previous += step;
     current += 2.1 * step;
     const std::unique_ptr<ceres::CostFunction> dynamics(
-        DynamicsResidual::Create(DataAround(before, previous, HeelContacts(previous))));
+        DynamicsResidual::Create(DataWith(HeelContacts(previous))));
     std::vector<double> mix(8);
     for (double& value : mix) value = push(random);
-    const std::vector<double*> blocks = {current.data(), mix.data()};
+    const std::vector<double*> blocks = {before.data(), previous.data(), current.data(), mix.data()};
     worst = std::max(worst, WorstJacobianError(*dynamics, blocks));
     const std::unique_ptr<ceres::CostFunction> slip(NoSlipResidual::Create(&DefaultBody(), HeelContacts(previous), 100.0));
-    worst = std::max(worst, WorstJacobianError(*slip, {current.data()}));
+    worst = std::max(worst, WorstJacobianError(*slip, {previous.data(), current.data()}));
     // The same check sees a Jacobian that is 1 % wrong in one column.
     const SkewedJacobian skewed(dynamics.get());
     worst_skewed = std::min(worst_skewed, WorstJacobianError(skewed, blocks));
