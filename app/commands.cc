@@ -50,6 +50,7 @@ const std::vector<Command>& Commands() {
       {"plot", "Plots of a track: joint angles, bone lengths, fit quality", DefinePlot},
       {"export-mjcf", "Write a subject's articulated body (masses from its mesh) as a MuJoCo MJCF model",
        DefineExportMjcf},
+      {"refine", "Refine a track with the physics prior over a sliding window of frames", DefineRefine},
   };
   return commands;
 }

@@ -14,6 +14,7 @@
 #include "tracking/inverse_dynamics.h"
 #include "tracking/mjcf_export.h"
 #include "tracking/physics_options.h"
+#include "tracking/refine_track.h"
 
 namespace mocap::app {
 
@@ -70,6 +71,50 @@ CommandRunner DefineExportMjcf(CLI::App* command) {
     std::printf("%s: %d bodies, %d degrees of freedom, mass %.2f kg (mesh volume %.4f m3 at %.0f kg/m3)\n",
                 options->out.c_str(), model.NumBones(), body.num_coordinates, body.total_mass_kg, inertia.mesh_volume_m3,
                 physics.inertia.density_kg_m3);
+    return kExitOk;
+  };
+}
+
+CommandRunner DefineRefine(CLI::App* command) {
+  struct Options {
+    std::string track;
+    std::string out;
+    std::string model;
+    std::string rig;
+    std::string physics;
+    int window = -1;
+    double physics_scale = -1;
+    std::vector<double> up = {0, 0, 1};
+  };
+  auto options = std::make_shared<Options>();
+  command->add_option("TRACK", options->track, "Track folder (poses/, summary.json) of mocap track")->required();
+  command->add_option("--out", options->out, "Output track folder")->required();
+  command->add_option("--model", options->model, "Body model file (default: the shipped model)");
+  command->add_option("--rig", options->rig, "Rig config (default: configs/rigs/cmu_mb.json)");
+  command->add_option("--physics-config", options->physics, "Physics config (default: configs/physics.json)");
+  command->add_option("--window", options->window, "Frames refined together (overrides refine.window_frames)");
+  command->add_option("--physics-scale", options->physics_scale, "Overrides refine.physics_scale");
+  command->add_option("--up", options->up, "World up direction x y z")->expected(3)->capture_default_str();
+  command->footer(
+      "Refines a track's poses with the physics prior over a sliding window (tracking/physics_refiner.h):\n"
+      "each frame held near the tracker's fit, the root's generalised force explained by contact forces at\n"
+      "the contacts inferred from the motion, joint torques kept small, active contacts not sliding.\n"
+      "Frames keep their fit section; contacts are inferred again on the refined motion.\n"
+      "Example: mocap refine out/walk_track --out out/walk_refined && mocap eval out/walk_refined --groundtruth out/walk");
+  return [options]() {
+    const Eigen::Vector3d up(options->up[0], options->up[1], options->up[2]);
+    if (!(up.allFinite() && up.norm() > 0)) throw InputError("--up: expected a non-zero direction x y z");
+    const fs::path rig_path = options->rig.empty() ? fs::path(ConfigDir()) / "rigs" / "cmu_mb.json" : fs::path(options->rig);
+    const fs::path physics_path = options->physics.empty() ? fs::path(ConfigDir()) / "physics.json" : fs::path(options->physics);
+    const BodyModel model = LoadModel(options->model);
+    const Rig rig(model, ReadRigConfig(rig_path));
+    PhysicsOptions physics = ReadPhysicsOptions(physics_path);
+    if (options->window >= 0) physics.refine.window_frames = options->window;
+    if (options->physics_scale >= 0) physics.refine.physics_scale = options->physics_scale;
+    if (!physics.Check()) throw InputError("refine: invalid --window or --physics-scale (see above)");
+    const RefineTrackStats stats = RefineTrack(model, rig, options->track, options->out, physics, up.normalized());
+    std::printf("%s: %d of %d frames refined, %.1f ms per frame\n", options->out.c_str(), stats.refined, stats.frames,
+                stats.ms_per_frame);
     return kExitOk;
   };
 }

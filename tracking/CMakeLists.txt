@@ -16,6 +16,8 @@ add_library(mocap_tracking
   overlay.cc
   physics_options.cc
   physics_prior.cc
+  physics_refiner.cc
+  refine_track.cc
   pose_fitter.cc
   silhouette_terms.cc
   silhouette_view.cc

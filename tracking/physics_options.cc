@@ -14,11 +14,22 @@ bool PhysicsPriorOptions::Check() const {
   return ok;
 }
 
+bool PhysicsRefineOptions::Check() const {
+  const bool ok = window_frames >= 0 && window_frames != 1 && window_frames != 2 && translation_sigma_m > 0 &&
+                  rotation_sigma_rad > 0 && joint_sigma_m >= 0 && physics_scale >= 0 && max_iterations >= 1;
+  if (!ok) {
+    spdlog::error("physics refine options: window_frames 0 or at least 3, sigmas positive, physics_scale not negative, "
+                  "max_iterations at least 1");
+  }
+  return ok;
+}
+
 bool PhysicsOptions::Check() const {
   const bool inertia_ok = inertia.Check();
   const bool contacts_ok = contacts.Check();
   const bool prior_ok = prior.Check();
-  return inertia_ok && contacts_ok && prior_ok;
+  const bool refine_ok = refine.Check();
+  return inertia_ok && contacts_ok && prior_ok && refine_ok;
 }
 
 PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
@@ -72,6 +83,24 @@ PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
       CheckValue(*value >= 0, prior, key, "must not be negative");
     }
     prior.Finish();
+  }
+  if (reader.Has("refine")) {
+    JsonObjectReader refine = reader.Child("refine");
+    PhysicsRefineOptions& r = options.refine;
+    refine.Read("window_frames", &r.window_frames);
+    CheckValue(r.window_frames == 0 || r.window_frames >= 3, refine, "window_frames", "must be 0 (off) or at least 3");
+    refine.Read("translation_sigma_m", &r.translation_sigma_m);
+    CheckValue(r.translation_sigma_m > 0, refine, "translation_sigma_m", "must be positive");
+    refine.Read("rotation_sigma_rad", &r.rotation_sigma_rad);
+    CheckValue(r.rotation_sigma_rad > 0, refine, "rotation_sigma_rad", "must be positive");
+    refine.Read("joint_sigma_m", &r.joint_sigma_m);
+    CheckValue(r.joint_sigma_m >= 0, refine, "joint_sigma_m", "must not be negative");
+    refine.Read("physics_scale", &r.physics_scale);
+    CheckValue(r.physics_scale >= 0, refine, "physics_scale", "must not be negative");
+    refine.Read("joint_torque_units", &r.joint_torque_units);
+    refine.Read("max_iterations", &r.max_iterations);
+    CheckValue(r.max_iterations >= 1, refine, "max_iterations", "must be at least 1");
+    refine.Finish();
   }
   reader.Finish();
   if (!options.Check()) throw InputError(path.string() + ": invalid physics options (see above)");

@@ -29,6 +29,27 @@ struct PhysicsPriorOptions {
   bool Check() const;  // logs each violated constraint and returns false
 };
 
+// The windowed refinement (tracking/physics_refiner.h): the last window_frames frames'
+// poses optimised together, each held near the tracker's fit of it, with the dynamics terms
+// between them (the weights of `prior`, scaled by physics_scale, since here they sit next to
+// the data term's rows in units of the fit's uncertainty rather than silhouette pixels).
+struct PhysicsRefineOptions {
+  // Frames optimised together; the oldest leaves final, so frames are written this many minus
+  // one frames late. 0: no refinement (the per-frame prior alone).
+  int window_frames = 0;
+  // The fit's uncertainty: root translation (m), every rotation parameter (rad).
+  double translation_sigma_m = 0.01;
+  double rotation_sigma_rad = 0.05;
+  // The fit's uncertainty of every joint's position (m); 0 leaves the joints term out.
+  double joint_sigma_m = 0;
+  double physics_scale = 1.0;
+  // Each joint torque row in units of that joint's own load (the weight it carries times the
+  // distance to its centre of mass) instead of the body's weight x 1 m: light limbs count.
+  bool joint_torque_units = true;
+  int max_iterations = 10;
+  bool Check() const;  // logs each violated constraint and returns false
+};
+
 struct PhysicsOptions {
   // Density and voxel size of the inertial parameters from the mesh.
   InertiaOptions inertia;
@@ -36,6 +57,8 @@ struct PhysicsOptions {
   ContactOptions contacts;
   // Weights of the tracker's terms.
   PhysicsPriorOptions prior;
+  // The windowed refinement.
+  PhysicsRefineOptions refine;
   // The tracker writes each frame's joint torques and contact forces ("dynamics").
   bool write_dynamics = false;
   bool Check() const;  // logs each violated constraint and returns false

@@ -48,6 +48,8 @@ struct DynamicsResidualData {
   // empty leaves them out.
   Eigen::VectorXd previous_joint_torques;
   double friction_coefficient = 0.8;
+  // The unit of each joint torque row (entries 6.. of τ, N m); empty: the body's weight x 1 m.
+  Eigen::VectorXd torque_units;
   // Square roots of the terms' weights, applied to the rows.
   double root_scale = 1;
   double torque_scale = 1;
@@ -154,7 +156,8 @@ bool DynamicsResidual::operator()(T const* const* parameters, T* residuals) cons
   InverseDynamics<T>(body, middle, v.data(), a.data(), GravityAgainst(data.world_up), forces, tau.data());
   const double weight = body.total_mass_kg * 9.81;
   for (int i = 0; i < 6; ++i) residuals[i] = T(data.root_scale / weight) * tau[i];
-  for (int i = 6; i < n; ++i) residuals[i] = T(data.torque_scale / weight) * tau[i];
+  const bool units = data.torque_units.size() == n - 6;
+  for (int i = 6; i < n; ++i) residuals[i] = T(data.torque_scale / (units ? data.torque_units[i - 6] : weight)) * tau[i];
   if (data.previous_joint_torques.size() == n - 6) {
     for (int i = 6; i < n; ++i) {
       residuals[n - 6 + i] = T(data.smoothness_scale / weight) * (tau[i] - T(data.previous_joint_torques[i - 6]));

@@ -129,13 +129,15 @@ SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_pt
 
   const Calibration working = ScaleCalibration(cameras, options.working_scale);
   Tracker tracker(model, rig, BodyShape::Mean(model), options, up);
-  if (job.physics != nullptr) tracker.EnablePhysics(*job.physics, fps);
+  // The per-frame prior, unless the writer refines the frames over a window instead.
+  if (job.physics != nullptr && job.physics->refine.window_frames == 0) tracker.EnablePhysics(*job.physics, fps);
   TrackWriterSetup setup;
   setup.out = job.out;
   setup.overlay_folder = job.overlay_folder;
   setup.fps = fps;
   setup.camera_names = names;
   setup.physics = job.physics;
+  setup.world_up = up;
   TrackWriter writer(model, rig, setup);
   for (const std::string& problem : rejected) {
     writer.Problems().AddWhole({{"problem", "calibration section unusable"}, {"detail", problem}});

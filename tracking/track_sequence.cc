@@ -106,7 +106,8 @@ SequenceTrackStats TrackSequence(const TrackJob& job, const BodyModel& model, co
   }
   const BodyShape shape = BodyShape::Mean(model);
   Tracker tracker(model, rig, shape, options, info.world_up);
-  if (physics != nullptr) tracker.EnablePhysics(*physics, info.fps);
+  // The per-frame prior, unless the writer refines the frames over a window instead.
+  if (physics != nullptr && physics->refine.window_frames == 0) tracker.EnablePhysics(*physics, info.fps);
   TrackWriterSetup setup;
   setup.out = out;
   setup.overlay_folder = job.overlay_folder;
@@ -114,13 +115,14 @@ SequenceTrackStats TrackSequence(const TrackJob& job, const BodyModel& model, co
   for (int c : fitted) setup.camera_names.push_back(full.cameras[c].name);
   setup.holdout_camera = job.holdout_camera;
   setup.physics = physics;
+  setup.world_up = info.world_up;
   TrackWriter writer(model, rig, setup);
   for (const nlohmann::json& problem : early_problems) writer.Problems().AddWhole(problem);
-  std::map<int, SilhouetteView> holdout_views;  // by frame, until the frame is final
+  std::map<int, std::shared_ptr<const SilhouetteView>> holdout_views;  // by frame, until the frame is final
   Progress progress("track", "frames", last - job.first_frame);
   const auto write = [&](const TrackedFrame& tracked) {
     const auto held_out = holdout_views.find(tracked.frame);
-    writer.Write(tracked, tracker, held_out != holdout_views.end() ? &held_out->second : nullptr);
+    writer.Write(tracked, tracker, held_out != holdout_views.end() ? held_out->second : nullptr);
     if (held_out != holdout_views.end()) holdout_views.erase(held_out);
     progress.Advance(1);
   };
@@ -150,7 +152,7 @@ SequenceTrackStats TrackSequence(const TrackJob& job, const BodyModel& model, co
     std::vector<SilhouetteView> views;
     for (size_t i = 0; i < loaded.size(); ++i) {
       if (static_cast<int>(i) == holdout) {
-        holdout_views.emplace(frame, std::move(*loaded[i]));
+        holdout_views.emplace(frame, std::shared_ptr<const SilhouetteView>(std::move(loaded[i])));
       } else {
         views.push_back(std::move(*loaded[i]));
       }

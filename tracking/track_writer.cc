@@ -10,6 +10,7 @@
 #include "core/file_util.h"
 #include "core/progress.h"
 #include "model/pose_io.h"
+#include "tracking/inertia.h"
 
 namespace mocap {
 
@@ -19,8 +20,8 @@ namespace {
 
 // A frame's dynamics for the output: joint torques by bone (N m, the bone's axes; one value
 // for a hinge), contact forces by candidate (N, world), what the root still needs.
-nlohmann::json DynamicsJson(const BodyModel& model, const Rig& rig, const PhysicsPrior& prior, const ContactFrame& contacts,
-                            const Eigen::VectorXd& joint_torques) {
+nlohmann::json DynamicsJson(const BodyModel& model, const Rig& rig, const std::vector<ContactCandidate>& candidates,
+                            int lag_frames, const ContactFrame& contacts, const Eigen::VectorXd& joint_torques) {
   nlohmann::json torques = nlohmann::json::object();
   for (int bone = 0; bone < model.NumBones(); ++bone) {
     const int offset = rig.ParameterOffset(bone);
@@ -34,9 +35,9 @@ nlohmann::json DynamicsJson(const BodyModel& model, const Rig& rig, const Physic
   for (size_t i = 0; i < contacts.active.size(); ++i) {
     if (!contacts.active[i]) continue;
     const Eigen::Vector3d& force = contacts.forces_in_world[i];
-    forces[prior.Candidates()[i].name] = {force.x(), force.y(), force.z()};
+    forces[candidates[i].name] = {force.x(), force.y(), force.z()};
   }
-  return {{"lag_frames", 1},
+  return {{"lag_frames", lag_frames},
           {"flight", contacts.flight},
           {"joint_torques_nm", torques},
           {"contact_forces_n", forces},
@@ -78,9 +79,55 @@ nlohmann::json InputProblems::Json() const {
 }
 
 TrackWriter::TrackWriter(const BodyModel& model, const Rig& rig, TrackWriterSetup setup)
-    : model_(model), rig_(rig), setup_(std::move(setup)) {}
+    : model_(model),
+      rig_(rig),
+      setup_(std::move(setup)),
+      refine_(setup_.physics != nullptr && setup_.physics->refine.window_frames > 0) {}
 
-void TrackWriter::Write(const TrackedFrame& tracked, Tracker& tracker, const SilhouetteView* holdout) {
+void TrackWriter::Write(const TrackedFrame& tracked, Tracker& tracker, std::shared_ptr<const SilhouetteView> holdout) {
+  if (!refine_) {
+    WriteNow(tracked, tracker, holdout.get());
+    return;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  if (tracked.status != "ok" || tracked.parameters.size() == 0) {
+    if (refiner_) WriteRefined(refiner_->Flush(), tracker);
+    WriteNow(tracked, tracker, holdout.get());
+    return;
+  }
+  if (!refiner_) {
+    // The body is final once the tracker gives out frames.
+    const PhysicsOptions& physics = *setup_.physics;
+    body_ = std::make_unique<ArticulatedBody>(
+        MakeArticulatedBody(model_, rig_, tracker.Shape(), ComputeBodyInertia(model_, tracker.Shape(), physics.inertia)));
+    refiner_ = std::make_unique<PhysicsRefiner>(*body_, ContactCandidates(model_, tracker.Shape(), physics.contacts.hands),
+                                                physics, setup_.world_up, setup_.fps);
+  }
+  Held& held = held_[tracked.frame];
+  held.tracked = tracked;
+  held.holdout = std::move(holdout);
+  const std::vector<RefinedFrame> refined = refiner_->Push(tracked.frame, tracked.parameters);
+  refine_ms_ += MillisecondsSince(start);
+  WriteRefined(refined, tracker);
+}
+
+void TrackWriter::WriteRefined(const std::vector<RefinedFrame>& refined, Tracker& tracker) {
+  for (const RefinedFrame& frame : refined) {
+    const auto found = held_.find(frame.frame);
+    if (found == held_.end()) continue;
+    Held held = std::move(found->second);
+    held_.erase(found);
+    held.tracked.parameters = frame.parameters;
+    held.tracked.pose = rig_.ToPose(frame.parameters);
+    held.tracked.contacts.clear();
+    held.tracked.physics = frame.contacts;
+    held.tracked.joint_torques.resize(0);
+    if (frame.contacts) held.tracked.contacts = frame.contacts->parts;
+    WriteNow(held.tracked, tracker, held.holdout.get());
+  }
+}
+
+void TrackWriter::WriteNow(const TrackedFrame& tracked, Tracker& tracker, const SilhouetteView* holdout) {
   const auto stage = std::chrono::steady_clock::now();
   const int frame = tracked.frame;
   const double fps = setup_.fps;
@@ -106,9 +153,14 @@ void TrackWriter::Write(const TrackedFrame& tracked, Tracker& tracker, const Sil
   }
   if (!tracked.contacts.empty()) json["contacts"] = tracked.contacts;
   const PhysicsOptions* physics = setup_.physics;
-  if (physics != nullptr && physics->write_dynamics && tracked.physics && tracker.Physics() != nullptr) {
-    json["dynamics"] = DynamicsJson(model_, rig_, *tracker.Physics(), *tracked.physics, tracked.joint_torques);
+  if (physics != nullptr && physics->write_dynamics && tracked.physics) {
+    const std::vector<ContactCandidate> candidates =
+        refine_ ? ContactCandidates(model_, tracker.Shape(), physics->contacts.hands)
+                : (tracker.Physics() != nullptr ? tracker.Physics()->Candidates() : std::vector<ContactCandidate>{});
+    json["dynamics"] = DynamicsJson(model_, rig_, candidates, refine_ ? refiner_->LagFrames() + 1 : 1, *tracked.physics,
+                                    tracked.joint_torques);
   }
+  if (refine_ && tracked.status == "ok" && tracked.parameters.size() > 0) json["refined"] = true;
   WriteFileAtomically(setup_.out / "poses" / FrameFileName(frame, "json"), json.dump(1) + "\n");
   if (!setup_.overlay_folder.empty()) {
     std::vector<cv::Mat> tiles;
@@ -140,8 +192,9 @@ void TrackWriter::Write(const TrackedFrame& tracked, Tracker& tracker, const Sil
   }
 }
 
-SequenceTrackStats TrackWriter::Finish(const Tracker& tracker, const TrackerOptions& options, double seconds,
+SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& options, double seconds,
                                        const nlohmann::json& extra) {
+  if (refiner_) WriteRefined(refiner_->Flush(), tracker);
   SequenceTrackStats stats = stats_;
   stats.seconds = seconds;
   const double per_frame = 1.0 / std::max(1, stats.frames);
@@ -207,9 +260,22 @@ SequenceTrackStats TrackWriter::Finish(const Tracker& tracker, const TrackerOpti
                           {"about", "the model fitted to the other cameras, compared with this camera's silhouettes"}};
   }
   if (setup_.physics != nullptr) {
-    summary["physics"] = {{"enabled", true},
-                          {"contacts_lag_frames", 1},
-                          {"total_mass_kg", tracker.Physics() != nullptr ? tracker.Physics()->Body().total_mass_kg : 0.0}};
+    const double mass = body_ ? body_->total_mass_kg : tracker.Physics() != nullptr ? tracker.Physics()->Body().total_mass_kg : 0.0;
+    if (refine_) {
+      const PhysicsRefineOptions& refine = setup_.physics->refine;
+      summary["physics"] = {{"enabled", true},
+                            {"mode", "windowed refinement of the tracker's fits (tracking/physics_refiner.h)"},
+                            {"window_frames", refine.window_frames},
+                            {"lag_frames", refine.window_frames},
+                            {"joint_sigma_m", refine.joint_sigma_m},
+                            {"physics_scale", refine.physics_scale},
+                            {"refine_ms_per_frame", refine_ms_ / std::max(1, stats.tracked)},
+                            {"silhouette_iou", "of the tracker's fit, before the refinement"},
+                            {"total_mass_kg", mass}};
+    } else {
+      summary["physics"] = {{"enabled", true}, {"mode", "per-frame prior in the tracker (tracking/physics_prior.h)"},
+                            {"contacts_lag_frames", 1}, {"total_mass_kg", mass}};
+    }
   }
   for (const auto& [key, value] : extra.items()) summary[key] = value;
   WriteFileAtomically(setup_.out / "summary.json", summary.dump(1) + "\n");

@@ -6,6 +6,8 @@
 
 #include <filesystem>
 #include <map>
+#include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "model/body_model.h"
 #include "model/rig.h"
 #include "tracking/physics_options.h"
+#include "tracking/physics_refiner.h"
 #include "tracking/tracker.h"
 #include "tracking/tracker_options.h"
 
@@ -59,15 +62,20 @@ struct TrackWriterSetup {
   double fps = 30;
   std::vector<std::string> camera_names;  // the tracker's views, in its order
   std::string holdout_camera;             // named in the output when a camera is held out
+  // With physics->refine.window_frames > 0 the writer refines the frames (PhysicsRefiner) before
+  // writing them, which holds them back that many frames.
   const PhysicsOptions* physics = nullptr;
+  Eigen::Vector3d world_up = Eigen::Vector3d::UnitZ();
 };
 
 class TrackWriter {
  public:
   TrackWriter(const BodyModel& model, const Rig& rig, TrackWriterSetup setup);
 
-  // Writes a frame the tracker made final; `holdout` is the held-out camera's view of it, if any.
-  void Write(const TrackedFrame& tracked, Tracker& tracker, const SilhouetteView* holdout = nullptr);
+  // Takes a frame the tracker made final and writes it, or with the physics refinement, holds
+  // it until it leaves the refinement's window; `holdout` is the held-out camera's view of it,
+  // if any.
+  void Write(const TrackedFrame& tracked, Tracker& tracker, std::shared_ptr<const SilhouetteView> holdout = nullptr);
   // Adds per-frame reading time (it is averaged with the rest in the summary).
   void AddReadMilliseconds(double ms) { stats_.read_ms += ms; }
   InputProblems& Problems() { return problems_; }
@@ -75,10 +83,18 @@ class TrackWriter {
   // Writes summary.json: the model, the body measured, the frames, timings, failed frames, input
   // problems, the held-out camera and physics, plus the keys of `extra` (the source's own).
   // Returns the run's figures (per-frame times averaged). `seconds` is the whole run's.
-  SequenceTrackStats Finish(const Tracker& tracker, const TrackerOptions& options, double seconds,
+  SequenceTrackStats Finish(Tracker& tracker, const TrackerOptions& options, double seconds,
                             const nlohmann::json& extra);
 
  private:
+  struct Held {
+    TrackedFrame tracked;
+    std::shared_ptr<const SilhouetteView> holdout;
+  };
+  void WriteNow(const TrackedFrame& tracked, Tracker& tracker, const SilhouetteView* holdout);
+  // Writes the refined frames in place of the held ones.
+  void WriteRefined(const std::vector<RefinedFrame>& refined, Tracker& tracker);
+
   const BodyModel& model_;
   const Rig& rig_;
   TrackWriterSetup setup_;
@@ -86,6 +102,12 @@ class TrackWriter {
   nlohmann::json failed_ = nlohmann::json::array();
   std::vector<double> holdout_iou_, holdout_fitted_iou_;
   InputProblems problems_;
+  // The physics refinement, built for the body once the first frame comes.
+  bool refine_ = false;
+  std::unique_ptr<ArticulatedBody> body_;
+  std::unique_ptr<PhysicsRefiner> refiner_;
+  std::map<int, Held> held_;
+  double refine_ms_ = 0;
 };
 
 }  // namespace mocap

@@ -1,9 +1,11 @@
 #include "tracking/track_sequence.h"
 #include "tracking/tracker.h"
 
+#include <fstream>
 #include <random>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <unistd.h>
 #include <opencv2/imgproc.hpp>
 
@@ -13,6 +15,7 @@
 #include "model/model_io.h"
 #include "model/retarget.h"
 #include "tracking/evaluation.h"
+#include "tracking/physics_options.h"
 #include "tests/tracking/default_model.h"
 #include "tests/tracking/rendered_walk.h"
 
@@ -166,5 +169,43 @@ TEST(TrackerTest, FollowsARenderedWalkFromTheSilhouettesAlone) {
   fs::remove_all(folder);
 }
 
+// `mocap track --physics` end to end: the frames are refined over a window before they are
+// written, each says so, the contacts are there, and the track stays on the walk.
+TEST(TrackerTest, TracksWithThePhysicsRefinement) {
+  const BodyModel& model = DefaultModel();
+  const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_physics_test_" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  RenderRingWalk(folder / "seq", 10, 8);
+  PhysicsOptions physics = ReadPhysicsOptions(kSource / "configs" / "physics.json");
+  ASSERT_GT(physics.refine.window_frames, 0) << "the shipped config refines";
+  physics.write_dynamics = true;
+  TrackJob job;
+  job.sequence = folder / "seq";
+  job.out = folder / "track";
+  job.physics = &physics;
+  const SequenceTrackStats stats = TrackSequence(job, model, DefaultRig(), FastTrackerOptions());
+  EXPECT_EQ(stats.tracked, 8);
+  int refined = 0, with_contacts = 0;
+  for (int frame = 0; frame < 8; ++frame) {
+    std::ifstream file(job.out / "poses" / FrameFileName(frame, "json"));
+    const nlohmann::json json = nlohmann::json::parse(file);
+    refined += json.value("refined", false);
+    with_contacts += json.contains("contacts") && json.contains("dynamics");
+  }
+  EXPECT_EQ(refined, 8);
+  EXPECT_EQ(with_contacts, 6);  // not the first and last frame of the run
+  std::ifstream file(job.out / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(file);
+  EXPECT_NE(summary.at("physics").at("mode").get<std::string>().find("windowed refinement"), std::string::npos);
+  EXPECT_GT(summary.at("physics").at("total_mass_kg").get<double>(), 40.0);
+  const Evaluation evaluation = Evaluate(ReadGroundTruth(folder / "seq"), ReadTrack(job.out), {});
+  std::printf("tracked walk with the physics refinement: MPJPE %.1f mm, jitter %.0f m/s3\n", evaluation.mpjpe_mm,
+              evaluation.jitter_track);
+  EXPECT_EQ(evaluation.scored_frames, 8);
+  EXPECT_LT(evaluation.mpjpe_mm, 45.0);
+  fs::remove_all(folder);
+}
+
 }  // namespace
 }  // namespace mocap
+

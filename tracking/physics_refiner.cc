@@ -1,0 +1,237 @@
+#include "tracking/physics_refiner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <utility>
+
+#include <ceres/ceres.h>
+
+#include "tracking/physics_prior.h"
+#include "tracking/prior_residual.h"
+
+namespace mocap {
+
+namespace {
+
+// A slide of one centimetre is one unit of the no-slip rows (as in the per-frame prior).
+constexpr double kSlideUnitM = 0.01;
+
+// (head_b(q) − head_b(fit)) / sigma for every bone head b: the fit's joints, which is what the
+// silhouettes pinned down, while rotations that move no joint stay free.
+struct JointFitResidual {
+  JointFitResidual(const ArticulatedBody* body_in, const Eigen::VectorXd& fit, double sigma_m)
+      : body(body_in), inverse_sigma(1 / sigma_m), heads(3, static_cast<Eigen::Index>(body_in->links.size())) {
+    std::vector<RigidTransformd> world_from_bone(body->links.size());
+    BodyTransforms(*body, fit.data(), world_from_bone.data());
+    for (size_t b = 0; b < world_from_bone.size(); ++b) heads.col(static_cast<Eigen::Index>(b)) = world_from_bone[b].translation;
+  }
+  template <typename T>
+  bool operator()(T const* const* parameters, T* residuals) const {
+    std::vector<RigidTransform<T>> world_from_bone(body->links.size());
+    BodyTransforms(*body, parameters[0], world_from_bone.data());
+    for (size_t b = 0; b < world_from_bone.size(); ++b) {
+      for (int k = 0; k < 3; ++k) {
+        residuals[3 * b + k] = T(inverse_sigma) * (world_from_bone[b].translation[k] - T(heads(k, static_cast<Eigen::Index>(b))));
+      }
+    }
+    return true;
+  }
+  static ceres::CostFunction* Create(const ArticulatedBody* body, const Eigen::VectorXd& fit, double sigma_m) {
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<JointFitResidual, 64>(new JointFitResidual(body, fit, sigma_m));
+    cost->AddParameterBlock(body->num_coordinates);
+    cost->SetNumResiduals(3 * static_cast<int>(body->links.size()));
+    return cost;
+  }
+  const ArticulatedBody* body;
+  double inverse_sigma;
+  Eigen::Matrix3Xd heads;
+};
+
+// Each joint's own torque scale at coordinates q: the weight of everything it carries times the
+// distance from the joint to that load's centre of mass (at least 5 cm), so a wrist's torque is
+// measured against the hand's weight, not the body's.
+Eigen::VectorXd JointTorqueUnits(const ArticulatedBody& body, const Eigen::VectorXd& q) {
+  const int bones = static_cast<int>(body.links.size());
+  std::vector<RigidTransformd> world_from_bone(bones);
+  BodyTransforms(body, q.data(), world_from_bone.data());
+  std::vector<double> mass(bones, 0.0);
+  std::vector<Eigen::Vector3d> moment(bones, Eigen::Vector3d::Zero());  // Σ m·c, world
+  for (auto it = body.order.rbegin(); it != body.order.rend(); ++it) {
+    const int bone = *it;
+    const ArticulatedBody::Link& link = body.links[bone];
+    mass[bone] += link.inertia.mass_kg;
+    moment[bone] += link.inertia.mass_kg * (world_from_bone[bone] * link.inertia.centre_of_mass_m);
+    if (link.parent >= 0) {
+      mass[link.parent] += mass[bone];
+      moment[link.parent] += moment[bone];
+    }
+  }
+  Eigen::VectorXd units = Eigen::VectorXd::Constant(body.num_coordinates - 6, body.total_mass_kg * 9.81);
+  for (int bone = 0; bone < bones; ++bone) {
+    const ArticulatedBody::Link& link = body.links[bone];
+    if (link.offset < 6 || mass[bone] <= 0) continue;
+    const int dof = link.joint == JointType::kBall ? 3 : 1;
+    const Eigen::Vector3d centre = moment[bone] / mass[bone];
+    const double reach = std::max(0.05, (centre - world_from_bone[bone].translation).norm());
+    for (int k = 0; k < dof; ++k) units[link.offset - 6 + k] = mass[bone] * 9.81 * reach;
+  }
+  return units;
+}
+
+}  // namespace
+
+PhysicsRefiner::PhysicsRefiner(const ArticulatedBody& body, std::vector<ContactCandidate> candidates,
+                               const PhysicsOptions& options, const Eigen::Vector3d& world_up, double fps)
+    : body_(body),
+      options_(options),
+      world_up_(world_up.normalized()),
+      fps_(fps),
+      estimator_(body, candidates, options.contacts, world_up_, fps),
+      final_estimator_(body, std::move(candidates), options.contacts, world_up_, fps) {
+  if (!options_.Check() || options_.refine.window_frames < 3 || !(fps > 0)) {
+    throw std::invalid_argument("PhysicsRefiner: invalid options (a window of at least 3 frames) or fps");
+  }
+}
+
+std::vector<bool> PhysicsRefiner::ActiveAt(size_t index) const {
+  for (size_t k = index + 1; k-- > 0;) {
+    if (!frames_[k].active.empty()) return frames_[k].active;
+  }
+  return std::vector<bool>(estimator_.Candidates().size(), false);
+}
+
+void PhysicsRefiner::Finalise(int frame, const Eigen::VectorXd& parameters, std::vector<RefinedFrame>* out) {
+  if (finals_.size() == 2) {
+    finals_[1].contacts = final_estimator_.Update(finals_[0].parameters, finals_[1].parameters, parameters);
+    out->push_back(finals_[1]);
+  } else if (finals_.size() == 1) {
+    out->push_back(finals_[0]);  // the first frame of a run: no frame before it
+  }
+  finals_.push_back({frame, parameters, std::nullopt});
+  if (finals_.size() > 2) finals_.erase(finals_.begin());
+}
+
+void PhysicsRefiner::FinishRun(std::vector<RefinedFrame>* out) {
+  if (!finals_.empty()) {
+    RefinedFrame last = finals_.back();
+    last.contacts.reset();
+    out->push_back(last);
+  }
+  finals_.clear();
+  final_estimator_.Reset();
+}
+
+std::vector<RefinedFrame> PhysicsRefiner::Flush() {
+  std::vector<RefinedFrame> out;
+  for (size_t k = static_cast<size_t>(num_fixed_); k < frames_.size(); ++k) Finalise(frames_[k].frame, frames_[k].estimate, &out);
+  FinishRun(&out);
+  frames_.clear();
+  num_fixed_ = 0;
+  recent_fits_.clear();
+  estimator_.Reset();
+  return out;
+}
+
+std::vector<RefinedFrame> PhysicsRefiner::Push(int frame, const Eigen::VectorXd& fit) {
+  if (fit.size() != body_.num_coordinates) throw std::invalid_argument("PhysicsRefiner::Push: wrong number of coordinates");
+  std::vector<RefinedFrame> out;
+  if (!frames_.empty() && frame != frames_.back().frame + 1) out = Flush();
+  // The contact state of the frame before this one, from the fits either side of it.
+  if (recent_fits_.size() == 2 && !frames_.empty()) {
+    frames_.back().active = estimator_.Update(recent_fits_[0], recent_fits_[1], fit).active;
+  }
+  recent_fits_.push_back(fit);
+  if (recent_fits_.size() > 2) recent_fits_.erase(recent_fits_.begin());
+  frames_.push_back(Slot{frame, fit, fit, {}, {}});
+  Solve();
+  const int window = static_cast<int>(frames_.size()) - num_fixed_;
+  if (window >= options_.refine.window_frames) {
+    const Slot& oldest = frames_[num_fixed_];
+    Finalise(oldest.frame, oldest.estimate, &out);
+    ++num_fixed_;
+    while (num_fixed_ > 2) {
+      frames_.pop_front();
+      --num_fixed_;
+    }
+  }
+  return out;
+}
+
+void PhysicsRefiner::Solve() {
+  const int count = static_cast<int>(frames_.size());
+  if (count < 3) return;
+  const int n = body_.num_coordinates;
+  const PhysicsRefineOptions& refine = options_.refine;
+  const PhysicsPriorOptions& weights = options_.prior;
+  ceres::Problem::Options problem_options;
+  ceres::Problem problem(problem_options);
+  Eigen::VectorXd inverse_sigma = Eigen::VectorXd::Constant(n, 1 / refine.rotation_sigma_rad);
+  inverse_sigma.head<3>().setConstant(1 / refine.translation_sigma_m);
+  for (int k = 0; k < count; ++k) {
+    Slot& slot = frames_[k];
+    if (k < num_fixed_) {
+      problem.AddParameterBlock(slot.estimate.data(), n);
+      problem.SetParameterBlockConstant(slot.estimate.data());
+    } else {
+      problem.AddResidualBlock(new PriorResidual(slot.fit, inverse_sigma), nullptr, slot.estimate.data());  // (q − fit) / sigma
+      if (refine.joint_sigma_m > 0) {
+        problem.AddResidualBlock(JointFitResidual::Create(&body_, slot.fit, refine.joint_sigma_m), nullptr, slot.estimate.data());
+      }
+    }
+  }
+  const double scale = refine.physics_scale;
+  const std::vector<ContactCandidate>& candidates = estimator_.Candidates();
+  for (int k = 1; k + 1 < count; ++k) {
+    if (k + 1 < num_fixed_) continue;  // all three frames constant
+    Slot& slot = frames_[k];
+    const std::vector<bool> active = ActiveAt(static_cast<size_t>(k));
+    const std::vector<Eigen::Vector3d> points = estimator_.CandidatePositions(slot.estimate);
+    DynamicsResidualData data;
+    data.body = &body_;
+    data.world_up = world_up_;
+    data.frame_time_s = 1 / fps_;
+    for (size_t i = 0; i < active.size(); ++i) {
+      if (active[i]) data.contacts.push_back({candidates[i].bone, candidates[i].point_in_bone, points[i]});
+    }
+    data.friction_coefficient = options_.contacts.friction_coefficient;
+    if (options_.refine.joint_torque_units) data.torque_units = JointTorqueUnits(body_, slot.estimate);
+    data.root_scale = std::sqrt(weights.root_weight * scale);
+    data.torque_scale = std::sqrt(weights.torque_weight * scale);
+    const size_t num_forces = 4 * data.contacts.size();
+    std::vector<double*> blocks = {frames_[k - 1].estimate.data(), slot.estimate.data(), frames_[k + 1].estimate.data()};
+    if (num_forces > 0) {
+      if (slot.forces.size() != num_forces) {
+        slot.forces.assign(num_forces, body_.total_mass_kg * 9.81 / static_cast<double>(num_forces));
+      }
+      blocks.push_back(slot.forces.data());
+    }
+    ceres::LossFunction* loss = weights.dynamics_loss_scale > 0 ? new ceres::CauchyLoss(weights.dynamics_loss_scale) : nullptr;
+    problem.AddResidualBlock(DynamicsResidual::Create(std::move(data)), loss, blocks);
+    for (size_t i = 0; i < num_forces; ++i) problem.SetParameterLowerBound(slot.forces.data(), static_cast<int>(i), 0.0);
+  }
+  if (weights.no_slip_weight > 0) {
+    for (int k = 0; k + 1 < count; ++k) {
+      if (k + 1 < num_fixed_) continue;
+      const std::vector<bool> now = ActiveAt(static_cast<size_t>(k)), next = ActiveAt(static_cast<size_t>(k + 1));
+      std::vector<ActiveContact> held;
+      for (size_t i = 0; i < now.size(); ++i) {
+        if (now[i] && next[i]) held.push_back({candidates[i].bone, candidates[i].point_in_bone, Eigen::Vector3d::Zero()});
+      }
+      if (held.empty()) continue;
+      problem.AddResidualBlock(
+          NoSlipResidual::Create(&body_, std::move(held), std::sqrt(weights.no_slip_weight * scale) / kSlideUnitM), nullptr,
+          frames_[k].estimate.data(), frames_[k + 1].estimate.data());
+    }
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = refine.max_iterations;
+  solver.num_threads = 1;
+  solver.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+}
+
+}  // namespace mocap

@@ -1,0 +1,84 @@
+// The physics prior over a sliding window of poses (issue 8; DESIGN.md "the per-frame and
+// windowed Ceres problems"). The per-frame prior (tracking/physics_prior.h) can only move the
+// newest frame, with the two before it final; here the last `window_frames` frames move
+// together. Terms:
+//   data     — each frame held near the tracker's fit of it, in units of the fit's uncertainty
+//              (PhysicsRefineOptions: root translation and rotation sigmas); it stands for the
+//              silhouettes, which the fits already explain;
+//   dynamics — at every frame with a frame either side (the two final frames before the window
+//              held constant, so the window joins the past smoothly): the root's generalised
+//              force that contact forces at the frame's active candidates do not explain, and
+//              the joint torques (DynamicsResidual, with each contact's pyramid weights free);
+//   no-slip  — a candidate active at two consecutive frames does not move between them.
+// Contacts are inferred on the fits as they arrive (tracking/contacts.h, with hysteresis); a
+// frame without a decided state yet takes the frame before it's. The oldest frame leaves the
+// window final; its contacts are then inferred again on the refined motion, which needs the
+// next final frame: frames come out window_frames frames late.
+#pragma once
+
+#include <deque>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tracking/contacts.h"
+#include "tracking/inverse_dynamics.h"
+#include "tracking/physics_options.h"
+
+namespace mocap {
+
+struct RefinedFrame {
+  int frame = 0;
+  Eigen::VectorXd parameters;  // rig coordinates
+  // The contact state on the refined motion; none for the first and last frame of a run.
+  std::optional<ContactFrame> contacts;
+};
+
+class PhysicsRefiner {
+ public:
+  // `body` and `candidates` of the subject; `body` must outlive the refiner. Needs
+  // options.refine.window_frames >= 3.
+  PhysicsRefiner(const ArticulatedBody& body, std::vector<ContactCandidate> candidates, const PhysicsOptions& options,
+                 const Eigen::Vector3d& world_up, double fps);
+
+  // The tracker's fit of the next frame. Returns the frames that left the window, refined,
+  // oldest first. A frame that does not follow the last one (a gap) first flushes the window
+  // and starts afresh.
+  std::vector<RefinedFrame> Push(int frame, const Eigen::VectorXd& fit);
+  // Makes every frame in the window final (as refined so far) and forgets the past: the next
+  // frame starts afresh (after a lost frame or at the end).
+  std::vector<RefinedFrame> Flush();
+  int LagFrames() const { return options_.refine.window_frames; }
+
+ private:
+  struct Slot {
+    int frame = 0;
+    Eigen::VectorXd fit;
+    Eigen::VectorXd estimate;
+    std::vector<bool> active;    // the contact state; empty until decided
+    std::vector<double> forces;  // pyramid weights of the active candidates (warm start)
+  };
+  // The contact state a frame is solved with: its own, else the nearest earlier one's.
+  std::vector<bool> ActiveAt(size_t index) const;
+  void Solve();
+  // A frame left the window: the one before it gets its contacts on the refined motion and is
+  // appended to `out`.
+  void Finalise(int frame, const Eigen::VectorXd& parameters, std::vector<RefinedFrame>* out);
+  // The last final frame, without contacts (the end of a run).
+  void FinishRun(std::vector<RefinedFrame>* out);
+
+  const ArticulatedBody& body_;
+  PhysicsOptions options_;
+  Eigen::Vector3d world_up_;
+  double fps_;
+  ContactEstimator estimator_;
+  // The frames a solve sees: up to two final ones (held constant), then the window's.
+  std::deque<Slot> frames_;
+  int num_fixed_ = 0;
+  std::vector<Eigen::VectorXd> recent_fits_;  // the last two fits, for the contact estimator
+  ContactEstimator final_estimator_;          // on the refined motion
+  std::vector<RefinedFrame> finals_;          // the last two final frames, the newest not yet given out
+};
+
+}  // namespace mocap
