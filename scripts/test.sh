@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The whole test suite: installs, builds (Release), runs every test with ctest, then rebuilds
 # the tests with AddressSanitizer and UndefinedBehaviorSanitizer and runs them again, all but
-# the two longest end-to-end cases (learning a model from a corpus, tracking a rendered walk:
-# 30–60 s in Release, over ten minutes each under the sanitizers); their code runs under the
-# sanitizers in the smaller learning, scan-fit, pose-fitter and gradient tests.
+# the longest end-to-end cases (learning a model from a corpus; tracking a rendered walk from
+# masks, with bad input, from frames as live, with the physics refinement: 30–80 s each in
+# Release, over ten minutes each under the sanitizers); their code runs under the sanitizers in
+# the smaller learning, scan-fit, pose-fitter, body-fitter, refiner and gradient tests.
 #   Usage: scripts/test.sh [--no-sanitizers]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,5 +19,5 @@ if [ "${1:-}" != "--no-sanitizers" ]; then
     -DMOCAP_SANITIZE=ON -DMOCAP_BUILD_BENCHMARKS=OFF
   (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j "$jobs" \
-    -E "LearnedModelBeatsItsStartAndFitsHeldOutSubjects|FollowsARenderedWalkFromTheSilhouettesAlone")
+    -E "LearnedModelBeatsItsStartAndFitsHeldOutSubjects|FollowsARenderedWalkFromTheSilhouettesAlone|SurvivesAndRecordsEachProblem|TracksCamerasFromTheirFramesWithTheEmptySceneFirst|TracksWithThePhysicsRefinement")
 fi

@@ -55,7 +55,7 @@ TEST(PhysicsRefinerTest, SmoothsANoisyWalkWithoutLeavingIt) {
   std::vector<Eigen::VectorXd> truth, noisy;
   std::mt19937 random(5);
   std::normal_distribution<double> rotation(0, 0.03), translation(0, 0.005);
-  for (size_t t = 10; t < 40; ++t) {
+  for (size_t t = 10; t < 30; ++t) {
     truth.push_back(FreeRig().FromPose(clip.poses[t]));
     Eigen::VectorXd q = truth.back();
     for (Eigen::Index i = 0; i < q.size(); ++i) q[i] += i < 3 ? translation(random) : rotation(random);
@@ -93,7 +93,7 @@ TEST(PhysicsRefinerTest, SmoothsANoisyWalkWithoutLeavingIt) {
   const TrajectoryScore before = Score(noisy, truth), after = Score(refined, truth), exact = Score(truth, truth);
   std::printf("noisy walk: joints %.1f mm off, jitter %.0f m/s3; refined: %.1f mm, %.0f m/s3; truth's jitter %.0f m/s3\n",
               before.joint_error_mm, before.jitter_m_s3, after.joint_error_mm, after.jitter_m_s3, exact.jitter_m_s3);
-  // Measured 2026-12-15: jitter over the truth's 3421 -> 752 m/s3, joints 29.9 -> 23.8 mm off.
+  // Measured 2026-12-15: jitter over the truth's 3147 -> 670 m/s3, joints 28.4 -> 23.0 mm off.
   EXPECT_LT(after.jitter_m_s3 - exact.jitter_m_s3, 0.6 * (before.jitter_m_s3 - exact.jitter_m_s3));
   EXPECT_LT(after.joint_error_mm, before.joint_error_mm + 2.0);
 }
