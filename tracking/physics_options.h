@@ -46,7 +46,7 @@ struct PhysicsRefineOptions {
   // Each joint torque row in units of that joint's own load (the weight it carries times the
   // distance to its centre of mass) instead of the body's weight x 1 m: light limbs count.
   bool joint_torque_units = true;
-  int max_iterations = 10;
+  int max_iterations = 3;
   bool Check() const;  // logs each violated constraint and returns false
 };
 
