@@ -112,6 +112,12 @@ Evaluation Evaluate(const GroundTruth& truth, const Track& track, const Evaluati
       truth_columns.push_back(static_cast<int>(j));
     }
   }
+  const bool any_ok = std::any_of(track.frames.begin(), track.frames.end(),
+                                  [](const auto& entry) { return entry.second.status == "ok"; });
+  if (!any_ok) {
+    throw InputError("eval: the track has no frame with status \"ok\" (" + std::to_string(track.frames.size()) +
+                     " frames, all lost or without silhouette): nothing to score");
+  }
   if (result.joints.empty()) throw InputError("eval: the track and the ground truth share no joint names");
   const int num_joints = static_cast<int>(result.joints.size());
   const int num_frames = static_cast<int>(truth.frames.size());

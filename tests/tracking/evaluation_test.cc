@@ -130,6 +130,18 @@ TEST(EvaluationTest, SlidingFootMissingAndFailedFramesAndWrongContacts) {
   EXPECT_NEAR(*result.contact_accuracy, 0.75, 0.05);
 }
 
+TEST(EvaluationTest, ATrackWithEveryFrameLostSaysSo) {
+  const GroundTruth truth = Walker(5);
+  Track track = TrackOf(truth, [](int, int, const Eigen::Vector3d& p) { return p; });
+  for (auto& [number, frame] : track.frames) frame.status = "lost";
+  try {
+    Evaluate(truth, track, {});
+    FAIL() << "expected InputError";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("no frame with status \"ok\""), std::string::npos) << error.what();
+  }
+}
+
 TEST(EvaluationTest, ReadsTrackFilesAndNamesABadOne) {
   const fs::path folder = fs::temp_directory_path() / ("mocap_eval_test_" + std::to_string(::getpid()));
   fs::remove_all(folder);
