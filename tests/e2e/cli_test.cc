@@ -233,6 +233,24 @@ TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
   EXPECT_EQ(bad_config.exit_code, 2);
   EXPECT_THAT(bad_config.output, HasSubstr("tracker.json: unknown key 'model_point'"));
 
+  // Live tracking: a source or a sequence, not both or neither; a calibration; sources that exist;
+  // a held-out camera that is calibrated.
+  const RunResult neither = RunMocap("track --out " + (dir / "t").string());
+  EXPECT_EQ(neither.exit_code, 2);
+  EXPECT_THAT(neither.output, HasSubstr("give a sequence folder SEQ, or --device/--video cameras"));
+  const RunResult no_calibration = RunMocap("track --video " + (dir / "a.avi").string() + " --out " + (dir / "t").string());
+  EXPECT_EQ(no_calibration.exit_code, 2);
+  EXPECT_THAT(no_calibration.output, HasSubstr("need --calibration"));
+  const RunResult no_video = RunMocap("track --video " + (dir / "missing.avi").string() + " --calibration " +
+                                      (dir / "seq" / "calibration.toml").string() + " --out " + (dir / "t").string());
+  EXPECT_EQ(no_video.exit_code, 2);
+  EXPECT_THAT(no_video.output, HasSubstr("missing.avi"));
+  fs::create_directories(dir / "seq" / "masks" / "cam_01");
+  const RunResult holdout = RunMocap("track " + (dir / "seq").string() + " --out " + (dir / "t").string() +
+                                     " --holdout cam99");
+  EXPECT_EQ(holdout.exit_code, 2);
+  EXPECT_THAT(holdout.output, HasSubstr("held-out camera 'cam99'"));
+
   EXPECT_EQ(RunMocap("no-such-command").exit_code, 2);
   EXPECT_EQ(RunMocap("synth-model --out " + (dir / "m.mbm").string() + " --rings 3").exit_code, 2);
 }
