@@ -100,8 +100,8 @@ void TrackWriter::Write(const TrackedFrame& tracked, Tracker& tracker, std::shar
     const PhysicsOptions& physics = *setup_.physics;
     body_ = std::make_unique<ArticulatedBody>(
         MakeArticulatedBody(model_, rig_, tracker.Shape(), ComputeBodyInertia(model_, tracker.Shape(), physics.inertia)));
-    refiner_ = std::make_unique<PhysicsRefiner>(*body_, ContactCandidates(model_, tracker.Shape(), physics.contacts.hands),
-                                                physics, setup_.world_up, setup_.fps);
+    candidates_ = ContactCandidates(model_, tracker.Shape(), physics.contacts.hands);
+    refiner_ = std::make_unique<PhysicsRefiner>(*body_, candidates_, physics, setup_.world_up, setup_.fps);
   }
   Held& held = held_[tracked.frame];
   held.tracked = tracked;
@@ -154,9 +154,8 @@ void TrackWriter::WriteNow(const TrackedFrame& tracked, Tracker& tracker, const 
   if (!tracked.contacts.empty()) json["contacts"] = tracked.contacts;
   const PhysicsOptions* physics = setup_.physics;
   if (physics != nullptr && physics->write_dynamics && tracked.physics) {
-    const std::vector<ContactCandidate> candidates =
-        refine_ ? ContactCandidates(model_, tracker.Shape(), physics->contacts.hands)
-                : (tracker.Physics() != nullptr ? tracker.Physics()->Candidates() : std::vector<ContactCandidate>{});
+    const std::vector<ContactCandidate>& candidates =
+        refine_ ? candidates_ : (tracker.Physics() != nullptr ? tracker.Physics()->Candidates() : candidates_);
     json["dynamics"] = DynamicsJson(model_, rig_, candidates, refine_ ? refiner_->LagFrames() + 1 : 1, *tracked.physics,
                                     tracked.joint_torques);
   }

@@ -105,6 +105,7 @@ class TrackWriter {
   // The physics refinement, built for the body once the first frame comes.
   bool refine_ = false;
   std::unique_ptr<ArticulatedBody> body_;
+  std::vector<ContactCandidate> candidates_;  // of the body refined
   std::unique_ptr<PhysicsRefiner> refiner_;
   std::map<int, Held> held_;
   double refine_ms_ = 0;
