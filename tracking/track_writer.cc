@@ -156,7 +156,7 @@ void TrackWriter::WriteNow(const TrackedFrame& tracked, Tracker& tracker, const 
   if (physics != nullptr && physics->write_dynamics && tracked.physics) {
     const std::vector<ContactCandidate>& candidates =
         refine_ ? candidates_ : (tracker.Physics() != nullptr ? tracker.Physics()->Candidates() : candidates_);
-    json["dynamics"] = DynamicsJson(model_, rig_, candidates, refine_ ? refiner_->LagFrames() + 1 : 1, *tracked.physics,
+    json["dynamics"] = DynamicsJson(model_, rig_, candidates, refine_ ? refiner_->LagFrames() : 1, *tracked.physics,
                                     tracked.joint_torques);
   }
   if (refine_ && tracked.status == "ok" && tracked.parameters.size() > 0) json["refined"] = true;
