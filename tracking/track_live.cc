@@ -1,12 +1,14 @@
 #include "tracking/track_live.h"
 
 #include <chrono>
+#include <map>
 #include <cmath>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "capture/background_model.h"
+#include "capture/calibration_check.h"
 #include "capture/camera_rig.h"
 #include "capture/frame_silhouettes.h"
 #include "capture/multi_camera_reader.h"
@@ -23,8 +25,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The calibrated camera of each source, sized to the source's frames (a uniform resampling, as
-// when a camera delivers a smaller mode than it was calibrated at).
+// The calibrated camera of each source, sized to the source's frames where the difference is a
+// resampling (capture/calibration_check.h decides, as for recorded sequences).
 std::vector<Camera> MatchCameras(const LiveTrackJob& job, const Calibration& calibration,
                                  const std::vector<std::unique_ptr<FrameSource>>& sources) {
   const std::string file = job.calibration.string();
@@ -36,24 +38,25 @@ std::vector<Camera> MatchCameras(const LiveTrackJob& job, const Calibration& cal
     throw InputError(file + ": " + std::to_string(calibration.cameras.size()) + " cameras calibrated, " +
                      std::to_string(sources.size()) + " given");
   }
-  std::vector<Camera> cameras;
+  Calibration chosen;
+  std::map<std::string, ImageSize> sizes;
+  std::map<std::string, std::string> source_of;
   for (size_t i = 0; i < sources.size(); ++i) {
     const Camera* camera = job.camera_names.empty() ? &calibration.cameras[i] : calibration.Find(job.camera_names[i]);
     if (camera == nullptr) throw InputError(file + ": no camera named '" + job.camera_names[i] + "'");
+    chosen.cameras.push_back(*camera);
     const cv::Size size = sources[i]->FrameSize();
-    const double sx = size.width / static_cast<double>(camera->intrinsics.width_px);
-    const double sy = size.height / static_cast<double>(camera->intrinsics.height_px);
-    if (std::abs(sx - sy) > 0.005 * std::max(sx, sy)) {
-      throw InputError(sources[i]->Name() + ": frames of " + std::to_string(size.width) + "x" + std::to_string(size.height) +
-                       ", but camera '" + camera->name + "' of " + file + " was calibrated at " +
-                       std::to_string(camera->intrinsics.width_px) + "x" + std::to_string(camera->intrinsics.height_px) +
-                       " (another aspect ratio)");
-    }
-    cameras.push_back(size.width == camera->intrinsics.width_px && size.height == camera->intrinsics.height_px
-                          ? *camera
-                          : ResizeCameraImage(*camera, size.width, size.height));
+    sizes[camera->name] = ImageSize{size.width, size.height};
+    source_of[camera->name] = sources[i]->Name();
   }
-  return cameras;
+  const std::vector<ImageSizeMismatch> mismatches = CheckImageSizes(chosen, sizes);
+  for (const ImageSizeMismatch& mismatch : mismatches) {
+    if (mismatch.decision == ImageSizeDecision::kUnresolved) {
+      throw InputError(source_of[mismatch.camera] + " against " + file + ": " + mismatch.explanation);
+    }
+    spdlog::warn("{}", mismatch.explanation);
+  }
+  return ApplyImageSizeDecisions(chosen, mismatches).cameras;
 }
 
 std::optional<fs::path> FindPlate(const fs::path& folder, const std::string& camera) {
