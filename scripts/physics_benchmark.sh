@@ -4,14 +4,14 @@
 # (scripts/physics_table.py). Tracks go to <sequence>_physics_off/ and <sequence>_physics_on/.
 #
 # Usage: scripts/physics_benchmark.sh [BENCHMARK_DIR] [SEQUENCE...]
-#   default: the noisy sequences and the hop clips of out/benchmark
+#   default: the noisy sequences and the hop clips of out/benchmark (hop_flight_*: the window with the flight)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=${1:-out/benchmark}
 shift || true
 sequences=("$@")
 if [ ${#sequences[@]} -eq 0 ]; then
-  sequences=(walk_ring6_mean_noisy stop_ring6_female_noisy walk_p2s_male_noisy hop_ring6_female_clean hop_p2s_mean_clean)
+  sequences=(walk_ring6_mean_noisy stop_ring6_female_noisy walk_p2s_male_noisy hop_flight_ring6_female_noisy hop_ring6_female_clean hop_p2s_mean_clean)
 fi
 mocap=build/app/mocap
 [ -d "$dir" ] || scripts/make_benchmark.sh "$dir"

@@ -60,6 +60,7 @@ bool ContactOptions::Check() const {
           "engage_force_share must be positive and release_force_share in [0, engage_force_share]");
   require(moment_length_m > 0, "moment_length_m must be positive");
   require(joint_torque_weight >= 0, "joint_torque_weight must not be negative");
+  require(difference_frames >= 1, "difference_frames must be at least 1");
   return ok;
 }
 
@@ -217,14 +218,22 @@ std::vector<Eigen::Vector3d> ContactEstimator::CandidatePositions(const Eigen::V
   return points;
 }
 
+ContactFrame ContactEstimator::UpdateWithin(const std::vector<Eigen::VectorXd>& frames, int centre) {
+  const int last = static_cast<int>(frames.size()) - 1;
+  const int spacing = std::min({options_.difference_frames, centre, last - centre});
+  if (spacing < 1) throw std::invalid_argument("ContactEstimator::UpdateWithin: no frame on one side of the centre");
+  return Update(frames[centre - spacing], frames[centre], frames[centre + spacing], spacing);
+}
+
 ContactFrame ContactEstimator::Update(const Eigen::VectorXd& before, const Eigen::VectorXd& now,
-                                      const Eigen::VectorXd& after) {
+                                      const Eigen::VectorXd& after, int spacing_frames) {
   const int n = body_.num_coordinates;
   if (before.size() != n || now.size() != n || after.size() != n) {
     throw std::invalid_argument("ContactEstimator::Update: coordinates of the wrong size");
   }
+  if (spacing_frames < 1) throw std::invalid_argument("ContactEstimator::Update: spacing_frames must be at least 1");
   const int num_candidates = static_cast<int>(candidates_.size());
-  const double dt = 1 / fps_;
+  const double dt = spacing_frames / fps_;
   const double weight = body_.total_mass_kg * 9.81;
   const Eigen::Vector3d gravity = GravityAgainst(world_up_);
 

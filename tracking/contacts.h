@@ -64,6 +64,11 @@ struct ContactOptions {
   double joint_torque_weight = 0.05;
   // Hands are candidates too.
   bool hands = true;
+  // The frames either side that a frame's velocities and accelerations are differenced over
+  // (ContactEstimator::UpdateWithin): tracked motion jitters, and its accelerations, differenced
+  // over one frame, swing by more than the body's weight; over h frames that noise falls by h²,
+  // while a free fall (a quadratic) is still differenced exactly.
+  int difference_frames = 3;
   bool Check() const;  // logs each violated constraint and returns false
 };
 
@@ -105,9 +110,14 @@ class ContactEstimator {
   ContactEstimator(const ArticulatedBody& body, std::vector<ContactCandidate> candidates, const ContactOptions& options,
                    const Eigen::Vector3d& world_up, double fps);
 
-  // The contact state at `now` from the frames either side (rig coordinates), given the state of
-  // the frame before; advances the hysteresis.
-  ContactFrame Update(const Eigen::VectorXd& before, const Eigen::VectorXd& now, const Eigen::VectorXd& after);
+  // The contact state at `now` from the frames `spacing_frames` either side (rig coordinates),
+  // given the state of the frame before; advances the hysteresis.
+  ContactFrame Update(const Eigen::VectorXd& before, const Eigen::VectorXd& now, const Eigen::VectorXd& after,
+                      int spacing_frames = 1);
+  // The contact state of frames[centre] of consecutive frames, differenced over
+  // options.difference_frames either side, or over fewer near the ends of `frames` (at least one
+  // frame either side is needed).
+  ContactFrame UpdateWithin(const std::vector<Eigen::VectorXd>& frames, int centre);
 
   // Forgets the hysteresis (e.g. after a lost frame).
   void Reset();

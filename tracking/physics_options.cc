@@ -61,6 +61,7 @@ PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
     contacts.Read("moment_length_m", &c.moment_length_m);
     contacts.Read("joint_torque_weight", &c.joint_torque_weight);
     contacts.Read("hands", &c.hands);
+    contacts.Read("difference_frames", &c.difference_frames);
     CheckValue(c.friction_coefficient > 0, contacts, "friction_coefficient", "must be positive");
     CheckValue(c.engage_speed_m_s > 0, contacts, "engage_speed_m_s", "must be positive");
     CheckValue(c.release_speed_m_s >= c.engage_speed_m_s, contacts, "release_speed_m_s", "must be >= engage_speed_m_s");
@@ -70,6 +71,7 @@ PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
                "release_force_share", "must be in [0, engage_force_share]");
     CheckValue(c.moment_length_m > 0, contacts, "moment_length_m", "must be positive");
     CheckValue(c.joint_torque_weight >= 0, contacts, "joint_torque_weight", "must not be negative");
+    CheckValue(c.difference_frames >= 1, contacts, "difference_frames", "must be at least 1");
     contacts.Finish();
   }
   if (reader.Has("prior")) {

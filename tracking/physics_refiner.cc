@@ -102,54 +102,62 @@ std::vector<bool> PhysicsRefiner::ActiveAt(size_t index) const {
   return std::vector<bool>(estimator_.Candidates().size(), false);
 }
 
-void PhysicsRefiner::Finalise(int frame, const Eigen::VectorXd& parameters, std::vector<RefinedFrame>* out) {
-  if (finals_.size() == 2) {
-    finals_[1].contacts = final_estimator_.Update(finals_[0].parameters, finals_[1].parameters, parameters);
-    out->push_back(finals_[1]);
-  } else if (finals_.size() == 1) {
-    out->push_back(finals_[0]);  // the first frame of a run: no frame before it
+void PhysicsRefiner::Finalise(size_t index, std::vector<RefinedFrame>* out) {
+  const Slot& slot = frames_[index];
+  RefinedFrame refined{slot.frame, slot.estimate, std::nullopt};
+  std::vector<Eigen::VectorXd> around(finals_.begin(), finals_.end());
+  const int centre = static_cast<int>(around.size());
+  around.push_back(slot.estimate);
+  const size_t reach = static_cast<size_t>(options_.contacts.difference_frames);
+  for (size_t k = index + 1; k < frames_.size() && k <= index + reach; ++k) around.push_back(frames_[k].estimate);
+  // The first and the last frame of a run have no frame on one side: no contacts.
+  if (centre > 0 && static_cast<int>(around.size()) > centre + 1) {
+    refined.contacts = final_estimator_.UpdateWithin(around, centre);
   }
-  finals_.push_back({frame, parameters, std::nullopt});
-  if (finals_.size() > 2) finals_.erase(finals_.begin());
-}
-
-void PhysicsRefiner::FinishRun(std::vector<RefinedFrame>* out) {
-  if (!finals_.empty()) {
-    RefinedFrame last = finals_.back();
-    last.contacts.reset();
-    out->push_back(last);
-  }
-  finals_.clear();
-  final_estimator_.Reset();
+  out->push_back(std::move(refined));
+  finals_.push_back(slot.estimate);
+  if (finals_.size() > reach) finals_.pop_front();
 }
 
 std::vector<RefinedFrame> PhysicsRefiner::Flush() {
   std::vector<RefinedFrame> out;
-  for (size_t k = static_cast<size_t>(num_fixed_); k < frames_.size(); ++k) Finalise(frames_[k].frame, frames_[k].estimate, &out);
-  FinishRun(&out);
+  for (size_t k = static_cast<size_t>(num_fixed_); k < frames_.size(); ++k) Finalise(k, &out);
   frames_.clear();
   num_fixed_ = 0;
   recent_fits_.clear();
+  finals_.clear();
   estimator_.Reset();
+  final_estimator_.Reset();
   return out;
+}
+
+void PhysicsRefiner::DecideContacts(int newest) {
+  const int reach = options_.contacts.difference_frames;
+  const std::vector<Eigen::VectorXd> fits(recent_fits_.begin(), recent_fits_.end());
+  const int first = newest - static_cast<int>(fits.size()) + 1;
+  // In order, for the hysteresis; each frame over as many frames either side as it will ever
+  // have (fewer only at the start of a run).
+  for (; next_undecided_ < newest && newest - next_undecided_ >= std::min(reach, next_undecided_ - run_start_);
+       ++next_undecided_) {
+    const std::vector<bool> active = estimator_.UpdateWithin(fits, next_undecided_ - first).active;
+    const int index = next_undecided_ - frames_.front().frame;
+    if (index >= 0 && index < static_cast<int>(frames_.size())) frames_[static_cast<size_t>(index)].active = active;
+  }
 }
 
 std::vector<RefinedFrame> PhysicsRefiner::Push(int frame, const Eigen::VectorXd& fit) {
   if (fit.size() != body_.num_coordinates) throw std::invalid_argument("PhysicsRefiner::Push: wrong number of coordinates");
   std::vector<RefinedFrame> out;
   if (!frames_.empty() && frame != frames_.back().frame + 1) out = Flush();
-  // The contact state of the frame before this one, from the fits either side of it.
-  if (recent_fits_.size() == 2 && !frames_.empty()) {
-    frames_.back().active = estimator_.Update(recent_fits_[0], recent_fits_[1], fit).active;
-  }
+  if (frames_.empty()) run_start_ = frame, next_undecided_ = frame + 1;  // the first frame has no frame before it
   recent_fits_.push_back(fit);
-  if (recent_fits_.size() > 2) recent_fits_.erase(recent_fits_.begin());
+  if (recent_fits_.size() > static_cast<size_t>(2 * options_.contacts.difference_frames + 1)) recent_fits_.pop_front();
   frames_.push_back(Slot{frame, fit, fit, {}, {}});
+  DecideContacts(frame);
   Solve();
   const int window = static_cast<int>(frames_.size()) - num_fixed_;
   if (window >= options_.refine.window_frames) {
-    const Slot& oldest = frames_[num_fixed_];
-    Finalise(oldest.frame, oldest.estimate, &out);
+    Finalise(static_cast<size_t>(num_fixed_), &out);
     ++num_fixed_;
     while (num_fixed_ > 2) {
       frames_.pop_front();

@@ -10,10 +10,12 @@
 //              force that contact forces at the frame's active candidates do not explain, and
 //              the joint torques (DynamicsResidual, with each contact's pyramid weights free);
 //   no-slip  — a candidate active at two consecutive frames does not move between them.
-// Contacts are inferred on the fits as they arrive (tracking/contacts.h, with hysteresis); a
-// frame without a decided state yet takes the frame before it's. The oldest frame leaves the
-// window final; its contacts are then inferred again on the refined motion, which needs the
-// next final frame: frames come out window_frames frames late.
+// Contacts are inferred on the fits as they arrive (tracking/contacts.h, with hysteresis,
+// differenced over options.contacts.difference_frames either side, so a frame's state is decided
+// that many frames after its fit); a frame without a decided state yet takes the nearest earlier
+// frame's. The oldest frame leaves the window final; its contacts are then inferred again on
+// the refined motion (the final frames before it, the window's estimates after it), and it
+// comes out: window_frames − 1 frames after its fit went in.
 #pragma once
 
 #include <deque>
@@ -49,7 +51,9 @@ class PhysicsRefiner {
   // Makes every frame in the window final (as refined so far) and forgets the past: the next
   // frame starts afresh (after a lost frame or at the end).
   std::vector<RefinedFrame> Flush();
-  int LagFrames() const { return options_.refine.window_frames; }
+  // How many frames after its fit went in a frame comes out refined.
+  static int LagFrames(const PhysicsRefineOptions& refine) { return refine.window_frames - 1; }
+  int LagFrames() const { return LagFrames(options_.refine); }
 
  private:
   struct Slot {
@@ -61,24 +65,26 @@ class PhysicsRefiner {
   };
   // The contact state a frame is solved with: its own, else the nearest earlier one's.
   std::vector<bool> ActiveAt(size_t index) const;
+  // Decides, on the fits, the contact state of every frame that now has enough fits after it
+  // (`newest` is the frame just pushed).
+  void DecideContacts(int newest);
   void Solve();
-  // A frame left the window: the one before it gets its contacts on the refined motion and is
-  // appended to `out`.
-  void Finalise(int frame, const Eigen::VectorXd& parameters, std::vector<RefinedFrame>* out);
-  // The last final frame, without contacts (the end of a run).
-  void FinishRun(std::vector<RefinedFrame>* out);
+  // frames_[index] leaves the window final: its contacts on the refined motion, then out.
+  void Finalise(size_t index, std::vector<RefinedFrame>* out);
 
   const ArticulatedBody& body_;
   PhysicsOptions options_;
   Eigen::Vector3d world_up_;
   double fps_;
-  ContactEstimator estimator_;
+  ContactEstimator estimator_;  // on the fits
   // The frames a solve sees: up to two final ones (held constant), then the window's.
   std::deque<Slot> frames_;
   int num_fixed_ = 0;
-  std::vector<Eigen::VectorXd> recent_fits_;  // the last two fits, for the contact estimator
-  ContactEstimator final_estimator_;          // on the refined motion
-  std::vector<RefinedFrame> finals_;          // the last two final frames, the newest not yet given out
+  int run_start_ = 0;                          // the first frame of the current run
+  int next_undecided_ = 0;                     // the next frame whose contacts the fits decide
+  std::deque<Eigen::VectorXd> recent_fits_;    // up to 2·difference_frames + 1, the newest last
+  ContactEstimator final_estimator_;           // on the refined motion
+  std::deque<Eigen::VectorXd> finals_;         // the last difference_frames final frames
 };
 
 }  // namespace mocap

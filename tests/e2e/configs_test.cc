@@ -64,6 +64,7 @@ TEST(ConfigsTest, PhysicsConfigRejectsUnknownKeysAndBadValues) {
   EXPECT_EQ(message_of(R"({"inertia": {"density_kg_m3": 1000}})"), "");
   EXPECT_NE(message_of(R"({"prior": {"no_slip_weight": -1}})").find("prior: no_slip_weight"), std::string::npos);
   EXPECT_NE(message_of(R"({"contacts": {"release_speed_m_s": 0.1}})").find("release_speed_m_s"), std::string::npos);
+  EXPECT_NE(message_of(R"({"contacts": {"difference_frames": 0}})").find("difference_frames"), std::string::npos);
   EXPECT_NE(message_of(R"({"contact": {}})").find("'contact'"), std::string::npos);
   fs::remove_all(folder);
 }

@@ -110,8 +110,9 @@ struct ClipScore {
 
 // Contacts of a CMU clip retargeted onto the mean subject (as `mocap render` poses it), against
 // the ground truth `mocap render` writes for it (floor contacts, tracking/evaluation.cc scores
-// them per frame and foot).
-ClipScore ScoreClip(const std::string& clip, double fps, const ContactOptions& options) {
+// them per frame and foot). With `noisy`, every coordinate gets Gaussian noise first (5 mm on the
+// root's translation, 0.03 rad on each rotation parameter), as a tracker's fits have it.
+ClipScore ScoreClip(const std::string& clip, double fps, const ContactOptions& options, bool noisy = false) {
   const BodyModel& model = DefaultModel();
   const BodyShape shape = BodyShape::Mean(model);
   const RetargetedClip retargeted =
@@ -123,13 +124,20 @@ ClipScore ScoreClip(const std::string& clip, double fps, const ContactOptions& o
   // The tracker's rig cannot hold every retargeted pose (fixed hip offsets, limits), so the
   // clip runs on a rig of unlimited ball joints that holds them exactly.
   for (const Pose& pose : retargeted.poses) q.push_back(testing::FreeRig().FromPose(pose));
+  if (noisy) {
+    std::mt19937 random(11);
+    std::normal_distribution<double> translation(0, 0.005), rotation(0, 0.03);
+    for (Eigen::VectorXd& coordinates : q) {
+      for (Eigen::Index i = 0; i < coordinates.size(); ++i) coordinates[i] += i < 3 ? translation(random) : rotation(random);
+    }
+  }
   ContactEstimator estimator = MakeEstimator(options, fps, testing::FreeBody());
   ClipScore score;
   int agree = 0, compared = 0, benchmark_agree = 0, benchmark_compared = 0;
   std::vector<bool> truth_none(q.size(), false), ours_none(q.size(), false);
   auto letter = [](bool left, bool right) { return left ? (right ? 'B' : 'L') : (right ? 'R' : '.'); };
   for (size_t f = 1; f + 1 < q.size(); ++f) {
-    const ContactFrame frame = estimator.Update(q[f - 1], q[f], q[f + 1]);
+    const ContactFrame frame = estimator.UpdateWithin(q, static_cast<int>(f));
     const bool benchmark = f >= 10 && f < 55;
     for (const char* foot : {"LeftFoot", "RightFoot"}) {
       const bool same = truth[f].at(foot) == frame.parts.at(foot);
@@ -170,18 +178,42 @@ TEST(ContactsTest, GroundTruthMotionsContactsAndHopFlights) {
                 clip, score.frames, 100 * score.agreement, 100 * score.benchmark_agreement, score.found_flights,
                 score.truth_flights, score.flight_frames_found, score.flight_frames);
     if (std::getenv("MOCAP_CONTACT_TIMELINE") != nullptr) std::printf("%s\n", score.timeline.c_str());
-    // Measured 89.3, 88.5 and 96.7 % over the clips (80.0, 98.9 and 97.8 % in the benchmark's
-    // windows) with retargeting as of the merge of main (92.5, 89.1, 95.8 % before). The misses
-    // are frames where the truth's floor test (lowest vertex within 3 cm, ankle or ball slower
-    // than 0.5 m/s) and the motion's own support disagree: the trailing foot still pushes for a
-    // few frames after the truth lifts it, and a foot hovering over the floor while standing
-    // carries weight.
+    // Measured 88.9, 86.8 and 95.1 % over the clips (82.2, 97.8 and 94.4 % in the benchmark's
+    // windows), differenced over three frames either side (89.3, 88.5, 96.7 % over one: clean
+    // motion needs no smoothing; NoisyMotionNeedsDifferencesOverSeveralFrames is why three). The
+    // misses are frames where the truth's floor test (lowest vertex within 3 cm, ankle or ball
+    // slower than 0.5 m/s) and the motion's own support disagree: the trailing foot still pushes
+    // for a few frames after the truth lifts it, and a foot hovering over the floor while
+    // standing carries weight.
     EXPECT_GE(score.agreement, 0.86) << clip;
     EXPECT_GE(score.benchmark_agreement, 0.75) << clip;
     if (std::string(clip).find("hop") != std::string::npos) {
       EXPECT_GE(score.truth_flights, 1);
       EXPECT_EQ(score.found_flights, score.truth_flights);
       EXPECT_GE(score.flight_frames_found, 0.7 * score.flight_frames);
+    }
+  }
+}
+
+// Tracked motion jitters: its accelerations, differenced over one frame, swing by more than the
+// body's weight and call flights in mid-stance. Differenced over three frames either side, the
+// contacts of a noisy walk and hop agree with the truth far more often.
+TEST(ContactsTest, NoisyMotionNeedsDifferencesOverSeveralFrames) {
+  for (const char* clip : {"12_03_walk.bvh", "131_03_start_hop_stop.bvh"}) {
+    ContactOptions one_frame, three_frames;
+    one_frame.difference_frames = 1;
+    three_frames.difference_frames = 3;
+    const ClipScore near = ScoreClip(clip, 30, one_frame, true), wide = ScoreClip(clip, 30, three_frames, true);
+    std::printf("%-28s noisy: contacts agree on %.1f %% of frame-feet over 1 frame, %.1f %% over 3; "
+                "flight frames found %d and %d of %d\n",
+                clip, 100 * near.agreement, 100 * wide.agreement, near.flight_frames_found, wide.flight_frames_found,
+                wide.flight_frames);
+    // Measured 2026-12-15: walk 52.9 -> 75.0 %, hop 41.2 -> 79.2 % (this noise moves a foot by
+    // about 3 cm; the tracker's fits are refined before their contacts are reported).
+    EXPECT_GT(wide.agreement, near.agreement + 0.15) << clip;
+    EXPECT_GE(wide.agreement, 0.7) << clip;
+    if (std::string(clip).find("hop") != std::string::npos) {
+      EXPECT_EQ(wide.found_flights, wide.truth_flights);
     }
   }
 }

@@ -79,9 +79,13 @@ TEST(PhysicsRefinerTest, SmoothsANoisyWalkWithoutLeavingIt) {
   };
   for (size_t t = 0; t < noisy.size(); ++t) {
     const std::vector<RefinedFrame> out = refiner.Push(static_cast<int>(t), noisy[t]);
-    // Frames leave window_frames frames late (the contacts on the refined motion need the next).
-    if (t < 5) {
+    // A frame leaves as the window fills: window_frames − 1 frames after its fit went in.
+    ASSERT_EQ(refiner.LagFrames(), 4);
+    if (t < 4) {
       EXPECT_TRUE(out.empty()) << t;
+    } else {
+      ASSERT_EQ(out.size(), 1u) << t;
+      EXPECT_EQ(out.front().frame, static_cast<int>(t) - 4);
     }
     keep(out);
   }
@@ -93,7 +97,8 @@ TEST(PhysicsRefinerTest, SmoothsANoisyWalkWithoutLeavingIt) {
   const TrajectoryScore before = Score(noisy, truth), after = Score(refined, truth), exact = Score(truth, truth);
   std::printf("noisy walk: joints %.1f mm off, jitter %.0f m/s3; refined: %.1f mm, %.0f m/s3; truth's jitter %.0f m/s3\n",
               before.joint_error_mm, before.jitter_m_s3, after.joint_error_mm, after.jitter_m_s3, exact.jitter_m_s3);
-  // Measured 2026-12-15: jitter over the truth's 3147 -> 670 m/s3, joints 28.4 -> 23.0 mm off.
+  // Measured 2026-12-15: jitter over the truth's 3147 -> 638 m/s3, joints 28.4 -> 23.0 mm off
+  // (670 m/s3 with contacts differenced over one frame).
   EXPECT_LT(after.jitter_m_s3 - exact.jitter_m_s3, 0.6 * (before.jitter_m_s3 - exact.jitter_m_s3));
   EXPECT_LT(after.joint_error_mm, before.joint_error_mm + 2.0);
 }
