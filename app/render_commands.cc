@@ -20,6 +20,7 @@
 #include "model/pose_io.h"
 #include "model/retarget.h"
 #include "tracking/evaluation.h"
+#include "tracking/track_plots.h"
 
 namespace mocap::app {
 
@@ -162,12 +163,16 @@ CommandRunner DefineEval(CLI::App* command) {
     std::string groundtruth;
     std::string json;
     std::string plot;
+    std::string contact_plot;
   };
   auto options = std::make_shared<Options>();
   command->add_option("TRACK_OUT", options->track, "Tracker output folder (poses/<frame>.json)")->required();
   command->add_option("--groundtruth", options->groundtruth, "Sequence folder with groundtruth/joints.json")->required();
   command->add_option("--json", options->json, "Report JSON (default: TRACK_OUT/eval.json)");
   command->add_option("--plot", options->plot, "Per-frame error plot PNG (default: TRACK_OUT/eval.png)");
+  command->add_option("--contact-plot", options->contact_plot,
+                      "Contacts against the ground truth's, per frame and foot, when the track has contacts (default: "
+                      "TRACK_OUT/contacts.png)");
   command->footer(
       "Scores a track: MPJPE and PA-MPJPE per joint and frame, bone lengths, acceleration, jitter,\n"
       "foot skate during ground-truth contact, missing or failed frames, contact accuracy.\n"
@@ -212,6 +217,14 @@ CommandRunner DefineEval(CLI::App* command) {
                        "mm"),
              plot_path);
     spdlog::info("wrote {} and {}", json_path.string(), plot_path.string());
+    if (evaluation.contact_accuracy) {
+      const fs::path contact_path =
+          options->contact_plot.empty() ? fs::path(options->track) / "contacts.png" : fs::path(options->contact_plot);
+      const std::string title = fmt::format("contacts of {}: {:.1f} % of frame-feet agree (red: they differ)",
+                                            fs::path(options->track).filename().string(), 100 * *evaluation.contact_accuracy);
+      WritePng(ContactTimelinePlot(truth, track, title), contact_path);
+      spdlog::info("wrote {}", contact_path.string());
+    }
     return kExitOk;
   };
 }

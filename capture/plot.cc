@@ -81,4 +81,43 @@ cv::Mat PlotLines(const std::vector<PlotSeries>& series, const std::string& titl
   return plot;
 }
 
+cv::Mat PlotTimeline(const std::vector<TimelineRow>& rows, const std::vector<double>& x, const std::string& title,
+                     const std::string& x_label, int width) {
+  const int left = 170, right = 20, top = 40, bottom = 45, row_height = 22, row_gap = 12;
+  const int height = top + bottom + static_cast<int>(rows.size()) * (row_height + row_gap);
+  cv::Mat plot(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  const cv::Scalar ink(40, 40, 40), grey(200, 200, 200), red(40, 40, 220);
+  const int cells = static_cast<int>(x.size());
+  const double cell = cells > 0 ? static_cast<double>(width - left - right) / cells : 0;
+  auto cell_left = [&](int i) { return left + static_cast<int>(std::lround(i * cell)); };
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const TimelineRow& row = rows[r];
+    const int y = top + static_cast<int>(r) * (row_height + row_gap);
+    cv::putText(plot, row.label, cv::Point(8, y + row_height - 6), cv::FONT_HERSHEY_SIMPLEX, 0.45, ink, 1, cv::LINE_AA);
+    for (int i = 0; i < cells && i < static_cast<int>(row.states.size()); ++i) {
+      const cv::Rect box(cell_left(i), y, std::max(1, cell_left(i + 1) - cell_left(i) - 1), row_height);
+      if (row.states[i] > 0) cv::rectangle(plot, box, row.color_bgr, cv::FILLED);
+      if (row.states[i] < 0) cv::rectangle(plot, box, grey, cv::FILLED);
+      if (i < static_cast<int>(row.marked.size()) && row.marked[i]) {
+        cv::rectangle(plot, cv::Rect(box.x, y + row_height + 2, box.width, 5), red, cv::FILLED);
+      }
+    }
+    cv::rectangle(plot, cv::Rect(left, y, cell_left(cells) - left, row_height), ink, 1);
+  }
+  if (cells > 0) {
+    const double step = TickStep(x.back() - x.front() + 1, 10);
+    for (int i = 0; i < cells; ++i) {
+      if (std::fmod(x[i], step) != 0) continue;
+      const int at = cell_left(i) + static_cast<int>(cell / 2);
+      cv::line(plot, cv::Point(at, height - bottom), cv::Point(at, height - bottom + 5), ink, 1);
+      cv::putText(plot, Number(x[i]), cv::Point(at - 10, height - bottom + 20), cv::FONT_HERSHEY_SIMPLEX, 0.45, ink, 1,
+                  cv::LINE_AA);
+    }
+  }
+  cv::putText(plot, title, cv::Point(8, 25), cv::FONT_HERSHEY_SIMPLEX, 0.55, ink, 1, cv::LINE_AA);
+  cv::putText(plot, x_label, cv::Point(left + (width - left - right) / 2 - 20, height - 6), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              ink, 1, cv::LINE_AA);
+  return plot;
+}
+
 }  // namespace mocap

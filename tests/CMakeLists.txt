@@ -43,6 +43,7 @@ mocap_add_test(capture calibrate_test LIBS mocap_capture)
 mocap_add_test(capture bundle_adjustment_test LIBS mocap_capture)
 
 mocap_add_test(tracking evaluation_test LIBS mocap_tracking)
+mocap_add_test(tracking track_plots_test LIBS mocap_tracking)
 mocap_add_test(tracking tracker_test LIBS mocap_tracking)
 mocap_add_test(tracking track_bad_input_test LIBS mocap_tracking)
 mocap_add_test(tracking track_live_test LIBS mocap_tracking opencv_videoio)

@@ -121,4 +121,44 @@ cv::Mat FitQualityPlot(const ExportTrack& track) {
   return PlotLines({iou, lost}, "fit quality per frame", "frame", "IoU (%)", 1000, 450, 100);
 }
 
+cv::Mat ContactTimelinePlot(const GroundTruth& truth, const Track& track, const std::string& title) {
+  std::vector<double> frames;
+  for (const GroundTruthFrame& frame : truth.frames) frames.push_back(frame.frame);
+  std::vector<TimelineRow> rows;
+  TimelineRow truth_flight{"no foot down: truth", {}, cv::Scalar(120, 120, 120), {}};
+  TimelineRow track_flight{"no foot down: track", {}, cv::Scalar(120, 120, 120), {}};
+  std::vector<int> truth_down(frames.size(), 0), track_down(frames.size(), 0), track_known(frames.size(), 0);
+  for (size_t b = 0; b < truth.contact_bones.size(); ++b) {
+    const std::string& foot = truth.contact_bones[b];
+    const cv::Scalar colour = Colours()[b % Colours().size()];
+    TimelineRow ours{foot + ": track", {}, colour, {}}, theirs{foot + ": truth", {}, colour, {}};
+    for (size_t i = 0; i < truth.frames.size(); ++i) {
+      const auto in_truth = truth.frames[i].contacts.find(foot);
+      const int truth_state = in_truth == truth.frames[i].contacts.end() ? -1 : in_truth->second ? 1 : 0;
+      int track_state = -1;
+      const auto frame = track.frames.find(truth.frames[i].frame);
+      if (frame != track.frames.end() && frame->second.status == "ok") {
+        const auto in_track = frame->second.contacts.find(foot);
+        if (in_track != frame->second.contacts.end()) track_state = in_track->second ? 1 : 0;
+      }
+      theirs.states.push_back(truth_state);
+      ours.states.push_back(track_state);
+      ours.marked.push_back(truth_state >= 0 && track_state >= 0 && truth_state != track_state);
+      truth_down[i] += truth_state > 0;
+      track_down[i] += track_state > 0;
+      track_known[i] += track_state >= 0;
+    }
+    rows.push_back(std::move(theirs));
+    rows.push_back(std::move(ours));
+  }
+  for (size_t i = 0; i < frames.size(); ++i) {
+    truth_flight.states.push_back(truth_down[i] == 0 ? 1 : 0);
+    track_flight.states.push_back(track_known[i] == 0 ? -1 : track_down[i] == 0 ? 1 : 0);
+    track_flight.marked.push_back(track_known[i] > 0 && (truth_down[i] == 0) != (track_down[i] == 0));
+  }
+  rows.push_back(std::move(truth_flight));
+  rows.push_back(std::move(track_flight));
+  return PlotTimeline(rows, frames, title, "frame");
+}
+
 }  // namespace mocap

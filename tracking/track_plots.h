@@ -1,5 +1,6 @@
-// Plots of a track over time (`mocap plot`): joint angles, bone lengths and per-frame fit
-// quality, as PNG images drawn with PlotLines.
+// Plots of a track over time (`mocap plot`, `mocap eval`): joint angles, bone lengths,
+// per-frame fit quality and contacts against the ground truth, as images drawn with
+// PlotLines and PlotTimeline.
 #pragma once
 
 #include <string>
@@ -9,6 +10,7 @@
 
 #include "capture/sequence.h"
 #include "model/body_model.h"
+#include "tracking/evaluation.h"
 #include "tracking/export_track.h"
 
 namespace mocap {
@@ -28,5 +30,10 @@ cv::Mat BoneLengthPlot(const BodyModel& model, const ExportTrack& track, const G
 
 // Per-frame fit quality: mean silhouette IoU (%) over the views, and lost frames marked at 0.
 cv::Mat FitQualityPlot(const ExportTrack& track);
+
+// Contacts per frame: for each of the ground truth's contact bones (the feet) a row of the
+// truth's states and one of the track's (grey where the track has none for that frame, a red
+// tick where the two disagree), then the frames with no foot down (flight) in each.
+cv::Mat ContactTimelinePlot(const GroundTruth& truth, const Track& track, const std::string& title);
 
 }  // namespace mocap

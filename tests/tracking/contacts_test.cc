@@ -98,9 +98,10 @@ struct ClipScore {
   double agreement = 0;
   double benchmark_agreement = 0;
   int frames = 0;
-  // Flight phases: runs of at least 3 frames (0.1 s) in which the truth has neither foot down
-  // (single frames between two steps are the floor test's, not flights); found when some frame
-  // of the run has no foot contact in ours either.
+  // Flight phases: runs of at least 5 frames (0.17 s) in which the truth has neither foot down
+  // (the walk's gaps of up to 3 frames at toe-off are the floor test's, not flights: walking has
+  // none; the hop's flight lasts 10 frames); found when some frame of the run has no foot
+  // contact in ours either.
   int truth_flights = 0;
   int found_flights = 0;
   int flight_frames = 0;        // frames in those runs
@@ -153,7 +154,7 @@ ClipScore ScoreClip(const std::string& clip, double fps, const ContactOptions& o
   for (size_t begin = 1; begin + 1 < q.size();) {
     size_t end = begin;
     while (end + 1 < q.size() && truth_none[end]) ++end;
-    if (end - begin >= 3) {
+    if (end - begin >= 5) {
       ++score.truth_flights;
       int found = 0;
       for (size_t f = begin; f < end; ++f) found += ours_none[f];
