@@ -46,6 +46,9 @@ struct PhysicsRefineOptions {
   // Each joint torque row in units of that joint's own load (the weight it carries times the
   // distance to its centre of mass) instead of the body's weight x 1 m: light limbs count.
   bool joint_torque_units = true;
+  // Weight of the rows that pull each frame's joint torques towards the mean of its neighbours'
+  // (in the units above; times physics_scale): smooth torques are what a body does.
+  double torque_smoothness_weight = 10;
   int max_iterations = 3;
   bool Check() const;  // logs each violated constraint and returns false
 };

@@ -44,8 +44,9 @@ struct DynamicsResidualData {
   double frame_time_s = 1.0 / 30;
   // Where each contact pushes, fixed for the solve (at the middle frame).
   std::vector<ActiveContact> contacts;
-  // Joint torques (entries 6.. of τ) at the frame before the middle, for the smoothness rows;
-  // empty leaves them out.
+  // Joint torques (entries 6.. of τ) the middle frame's are pulled towards by the smoothness
+  // rows: the frame before's (the per-frame prior), or the mean of the frames either side (the
+  // refiner, from its last estimates); empty leaves the rows out. In torque_units when given.
   Eigen::VectorXd previous_joint_torques;
   double friction_coefficient = 0.8;
   // The unit of each joint torque row (entries 6.. of τ, N m); empty: the body's weight x 1 m.
@@ -68,6 +69,9 @@ struct DynamicsResidual {
   bool operator()(T const* const* parameters, T* residuals) const;
 
   int NumResiduals() const;
+  // τ (n values, contact forces applied) at the middle frame, from the same parameter blocks.
+  template <typename T>
+  void GeneralisedForces(T const* const* parameters, T* tau) const;
   // The autodiff cost function (Ceres takes ownership).
   static ceres::CostFunction* Create(DynamicsResidualData data);
 
@@ -137,13 +141,12 @@ class PhysicsPrior {
 // ---- implementation of the templated functors ----
 
 template <typename T>
-bool DynamicsResidual::operator()(T const* const* parameters, T* residuals) const {
+void DynamicsResidual::GeneralisedForces(T const* const* parameters, T* tau) const {
   const ArticulatedBody& body = *data.body;
   const int n = body.num_coordinates;
-  const double dt = data.frame_time_s;
-  std::vector<T> v(n), a(n), tau(n);
+  std::vector<T> v(n), a(n);
   const T* middle = parameters[1];
-  DifferentiateWindow<T>(body, parameters[0], middle, parameters[2], dt, v.data(), a.data());
+  DifferentiateWindow<T>(body, parameters[0], middle, parameters[2], data.frame_time_s, v.data(), a.data());
   std::vector<ExternalForce<T>> forces;
   for (size_t c = 0; c < data.contacts.size(); ++c) {
     ExternalForce<T> force;
@@ -153,14 +156,23 @@ bool DynamicsResidual::operator()(T const* const* parameters, T* residuals) cons
     for (int k = 0; k < 4; ++k) force.force_in_world += edges[k].cast<T>() * parameters[3][4 * c + k];
     forces.push_back(force);
   }
-  InverseDynamics<T>(body, middle, v.data(), a.data(), GravityAgainst(data.world_up), forces, tau.data());
+  InverseDynamics<T>(body, middle, v.data(), a.data(), GravityAgainst(data.world_up), forces, tau);
+}
+
+template <typename T>
+bool DynamicsResidual::operator()(T const* const* parameters, T* residuals) const {
+  const ArticulatedBody& body = *data.body;
+  const int n = body.num_coordinates;
+  std::vector<T> tau(n);
+  GeneralisedForces(parameters, tau.data());
   const double weight = body.total_mass_kg * 9.81;
   for (int i = 0; i < 6; ++i) residuals[i] = T(data.root_scale / weight) * tau[i];
   const bool units = data.torque_units.size() == n - 6;
   for (int i = 6; i < n; ++i) residuals[i] = T(data.torque_scale / (units ? data.torque_units[i - 6] : weight)) * tau[i];
   if (data.previous_joint_torques.size() == n - 6) {
     for (int i = 6; i < n; ++i) {
-      residuals[n - 6 + i] = T(data.smoothness_scale / weight) * (tau[i] - T(data.previous_joint_torques[i - 6]));
+      residuals[n - 6 + i] = T(data.smoothness_scale / (units ? data.torque_units[i - 6] : weight)) *
+                             (tau[i] - T(data.previous_joint_torques[i - 6]));
     }
   }
   return true;

@@ -191,12 +191,23 @@ void PhysicsRefiner::Solve() {
   }
   const double scale = refine.physics_scale;
   const std::vector<ContactCandidate>& candidates = estimator_.Candidates();
+  // Every frame with a frame either side: its dynamics residual's data and blocks, and its
+  // joint torques at the current estimates (for the smoothness rows of its neighbours).
+  struct Dynamics {
+    int k = 0;
+    DynamicsResidualData data;
+    std::vector<double*> blocks;
+    Eigen::VectorXd joint_torques;
+  };
+  std::vector<Dynamics> dynamics;
   for (int k = 1; k + 1 < count; ++k) {
     if (k + 1 < num_fixed_) continue;  // all three frames constant
     Slot& slot = frames_[k];
     const std::vector<bool> active = ActiveAt(static_cast<size_t>(k));
     const std::vector<Eigen::Vector3d> points = estimator_.CandidatePositions(slot.estimate);
-    DynamicsResidualData data;
+    Dynamics frame;
+    frame.k = k;
+    DynamicsResidualData& data = frame.data;
     data.body = &body_;
     data.world_up = world_up_;
     data.frame_time_s = 1 / fps_;
@@ -207,17 +218,38 @@ void PhysicsRefiner::Solve() {
     if (options_.refine.joint_torque_units) data.torque_units = JointTorqueUnits(body_, slot.estimate);
     data.root_scale = std::sqrt(weights.root_weight * scale);
     data.torque_scale = std::sqrt(weights.torque_weight * scale);
+    data.smoothness_scale = std::sqrt(refine.torque_smoothness_weight * scale);
     const size_t num_forces = 4 * data.contacts.size();
-    std::vector<double*> blocks = {frames_[k - 1].estimate.data(), slot.estimate.data(), frames_[k + 1].estimate.data()};
+    frame.blocks = {frames_[k - 1].estimate.data(), slot.estimate.data(), frames_[k + 1].estimate.data()};
     if (num_forces > 0) {
       if (slot.forces.size() != num_forces) {
         slot.forces.assign(num_forces, body_.total_mass_kg * 9.81 / static_cast<double>(num_forces));
       }
-      blocks.push_back(slot.forces.data());
+      frame.blocks.push_back(slot.forces.data());
     }
+    if (refine.torque_smoothness_weight > 0) {
+      Eigen::VectorXd tau(n);
+      DynamicsResidual(data).GeneralisedForces(frame.blocks.data(), tau.data());
+      frame.joint_torques = tau.tail(n - 6);
+    }
+    dynamics.push_back(std::move(frame));
+  }
+  for (size_t d = 0; d < dynamics.size(); ++d) {
+    Dynamics& frame = dynamics[d];
+    // Smoothness: towards the mean of the neighbours' torques (held for this solve; each frame
+    // is solved in several windows, so they follow).
+    std::vector<const Eigen::VectorXd*> neighbours;
+    if (d > 0 && dynamics[d - 1].k == frame.k - 1) neighbours.push_back(&dynamics[d - 1].joint_torques);
+    if (d + 1 < dynamics.size() && dynamics[d + 1].k == frame.k + 1) neighbours.push_back(&dynamics[d + 1].joint_torques);
+    if (refine.torque_smoothness_weight > 0 && !neighbours.empty()) {
+      frame.data.previous_joint_torques = Eigen::VectorXd::Zero(n - 6);
+      for (const Eigen::VectorXd* torques : neighbours) frame.data.previous_joint_torques += *torques / static_cast<double>(neighbours.size());
+    }
+    const size_t num_forces = 4 * frame.data.contacts.size();
+    double* forces = num_forces > 0 ? frame.blocks.back() : nullptr;
     ceres::LossFunction* loss = weights.dynamics_loss_scale > 0 ? new ceres::CauchyLoss(weights.dynamics_loss_scale) : nullptr;
-    problem.AddResidualBlock(DynamicsResidual::Create(std::move(data)), loss, blocks);
-    for (size_t i = 0; i < num_forces; ++i) problem.SetParameterLowerBound(slot.forces.data(), static_cast<int>(i), 0.0);
+    problem.AddResidualBlock(DynamicsResidual::Create(std::move(frame.data)), loss, frame.blocks);
+    for (size_t i = 0; i < num_forces; ++i) problem.SetParameterLowerBound(forces, static_cast<int>(i), 0.0);
   }
   if (weights.no_slip_weight > 0) {
     for (int k = 0; k + 1 < count; ++k) {

@@ -8,7 +8,10 @@
 //   dynamics — at every frame with a frame either side (the two final frames before the window
 //              held constant, so the window joins the past smoothly): the root's generalised
 //              force that contact forces at the frame's active candidates do not explain, and
-//              the joint torques (DynamicsResidual, with each contact's pyramid weights free);
+//              the joint torques (DynamicsResidual, with each contact's pyramid weights free),
+//              and their change: each frame's pulled towards the mean of its neighbours', as
+//              they were before the solve (each frame is solved in several windows, so they
+//              follow; an exact joint term would cost two inverse dynamics per row block);
 //   no-slip  — a candidate active at two consecutive frames does not move between them.
 // Contacts are inferred on the fits as they arrive (tracking/contacts.h, with hysteresis,
 // differenced over options.contacts.difference_frames either side, so a frame's state is decided

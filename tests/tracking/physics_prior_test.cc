@@ -166,8 +166,10 @@ TEST(PhysicsPriorTest, GradientsMatchCentralDifferences) {
     const Eigen::VectorXd step = 0.03 * (RandomCoordinates(&random, 0.4) - before);
     previous += step;
     current += 2.1 * step;
-    const std::unique_ptr<ceres::CostFunction> dynamics(
-        DynamicsResidual::Create(DataWith(HeelContacts(previous))));
+    DynamicsResidualData data = DataWith(HeelContacts(previous));
+    // Per-joint torque units (the refiner's) on one trial: they scale the torque and smoothness rows.
+    if (trial == 1) data.torque_units = Eigen::VectorXd::LinSpaced(DefaultBody().num_coordinates - 6, 2.0, 80.0);
+    const std::unique_ptr<ceres::CostFunction> dynamics(DynamicsResidual::Create(std::move(data)));
     std::vector<double> mix(8);
     for (double& value : mix) value = push(random);
     const std::vector<double*> blocks = {before.data(), previous.data(), current.data(), mix.data()};

@@ -61,11 +61,8 @@ TEST(PhysicsRefinerTest, SmoothsANoisyWalkWithoutLeavingIt) {
     for (Eigen::Index i = 0; i < q.size(); ++i) q[i] += i < 3 ? translation(random) : rotation(random);
     noisy.push_back(q);
   }
-  PhysicsOptions options;
-  options.refine.window_frames = 5;
-  options.refine.translation_sigma_m = 0.05;
-  options.refine.rotation_sigma_rad = 0.3;
-  options.refine.joint_sigma_m = 0.04;
+  // The shipped settings.
+  const PhysicsOptions options = ReadPhysicsOptions(kSource / "configs" / "physics.json");
   PhysicsRefiner refiner(FreeBody(), ContactCandidates(model, shape, true), options, Eigen::Vector3d::UnitZ(), kFps);
   std::vector<Eigen::VectorXd> refined;
   std::vector<int> order;
@@ -80,12 +77,13 @@ TEST(PhysicsRefinerTest, SmoothsANoisyWalkWithoutLeavingIt) {
   for (size_t t = 0; t < noisy.size(); ++t) {
     const std::vector<RefinedFrame> out = refiner.Push(static_cast<int>(t), noisy[t]);
     // A frame leaves as the window fills: window_frames − 1 frames after its fit went in.
-    ASSERT_EQ(refiner.LagFrames(), 4);
-    if (t < 4) {
+    const int lag = refiner.LagFrames();
+    ASSERT_EQ(lag, options.refine.window_frames - 1);
+    if (static_cast<int>(t) < lag) {
       EXPECT_TRUE(out.empty()) << t;
     } else {
       ASSERT_EQ(out.size(), 1u) << t;
-      EXPECT_EQ(out.front().frame, static_cast<int>(t) - 4);
+      EXPECT_EQ(out.front().frame, static_cast<int>(t) - lag);
     }
     keep(out);
   }
@@ -97,8 +95,10 @@ TEST(PhysicsRefinerTest, SmoothsANoisyWalkWithoutLeavingIt) {
   const TrajectoryScore before = Score(noisy, truth), after = Score(refined, truth), exact = Score(truth, truth);
   std::printf("noisy walk: joints %.1f mm off, jitter %.0f m/s3; refined: %.1f mm, %.0f m/s3; truth's jitter %.0f m/s3\n",
               before.joint_error_mm, before.jitter_m_s3, after.joint_error_mm, after.jitter_m_s3, exact.jitter_m_s3);
-  // Measured 2026-12-15: jitter over the truth's 3147 -> 638 m/s3, joints 28.4 -> 23.0 mm off
-  // (670 m/s3 with contacts differenced over one frame).
+  // Measured 2026-12-15 with the shipped settings (window 6, torque smoothness 10, 2 iterations):
+  // jitter over the truth's 3147 -> 736 m/s3, joints 28.4 -> 20.4 mm off (window 5, no torque
+  // smoothness, 3 iterations: 638 m/s3, 23.0 mm; this white noise on every coordinate is harsher
+  // than a tracker's, on whose tracks the shipped settings do better: scripts/physics_benchmark.sh).
   EXPECT_LT(after.jitter_m_s3 - exact.jitter_m_s3, 0.6 * (before.jitter_m_s3 - exact.jitter_m_s3));
   EXPECT_LT(after.joint_error_mm, before.joint_error_mm + 2.0);
 }
