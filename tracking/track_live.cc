@@ -1,6 +1,8 @@
 #include "tracking/track_live.h"
 
+#include <algorithm>
 #include <chrono>
+#include <climits>
 #include <map>
 #include <cmath>
 
@@ -68,6 +70,11 @@ std::optional<fs::path> FindPlate(const fs::path& folder, const std::string& cam
 }
 
 }  // namespace
+
+int LiveFrameNumber(double timestamp_s, double first_timestamp_s, double fps, int previous_frame) {
+  const long nominal = std::lround((timestamp_s - first_timestamp_s) * fps);
+  return std::max(previous_frame + 1, static_cast<int>(std::clamp(nominal, 0L, static_cast<long>(INT_MAX / 2))));
+}
 
 SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_ptr<FrameSource>> sources,
                              const BodyModel& model, const Rig& rig, const TrackerOptions& options,
@@ -150,18 +157,18 @@ SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_pt
     writer.Write(tracked, tracker);
     progress.Advance(1);
   };
-  int frame = 0;
-  int first_group = -1;
+  int frame = -1, tracked_frames = 0;
+  double first_timestamp_s = 0;
   const auto tracking_start = std::chrono::steady_clock::now();
-  while (job.max_frames <= 0 || frame < job.max_frames) {
+  while (job.max_frames <= 0 || tracked_frames < job.max_frames) {
     if (job.stop != nullptr && job.stop->load()) {
-      spdlog::info("track: stopped after {} frames", frame);
+      spdlog::info("track: stopped after {} frames", tracked_frames);
       break;
     }
     const std::optional<FrameGroup> group = reader.Next();
     if (!group) break;
-    if (first_group < 0) first_group = group->index;
-    frame = group->index - first_group;
+    if (frame < 0) first_timestamp_s = group->timestamp_s;
+    frame = LiveFrameNumber(group->timestamp_s, first_timestamp_s, fps, frame);
     const auto stage = std::chrono::steady_clock::now();
     const std::vector<cv::Mat> masks = FrameMasks(group->frames, &models, agreement.get(), silhouettes, options.threads);
     std::vector<std::unique_ptr<SilhouetteView>> loaded(num_cameras);
@@ -181,7 +188,7 @@ SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_pt
     }
     writer.AddReadMilliseconds(MillisecondsSince(stage));
     for (const TrackedFrame& tracked : tracker.Track(frame, std::move(views))) write(tracked);
-    ++frame;
+    ++tracked_frames;
   }
   for (const TrackedFrame& tracked : tracker.Finish()) write(tracked);
   progress.Finish();
@@ -203,7 +210,7 @@ SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_pt
                         {"calibration", job.calibration.string()},
                         {"silhouettes", "made while tracking; background: " + background},
                         {"reading", read},
-                        {"rates", {{"camera_fps", fps}, {"tracked_fps", frame / std::max(1e-9, tracking_seconds)}}}});
+                        {"rates", {{"camera_fps", fps}, {"tracked_fps", tracked_frames / std::max(1e-9, tracking_seconds)}}}});
 }
 
 }  // namespace mocap

@@ -197,9 +197,11 @@ Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& 
   return fit.parameters;
 }
 
-Eigen::VectorXd Tracker::Predict(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous) const {
+Eigen::VectorXd Tracker::Predict(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous, int steps,
+                                 int last_step) const {
   if (before_previous == nullptr) return previous;
-  return previous + options_.velocity_damping * (previous - *before_previous);
+  return previous + options_.velocity_damping * static_cast<double>(steps) / std::max(1, last_step) *
+                        (previous - *before_previous);
 }
 
 TrackedFrame Tracker::Finalise(int frame, const std::vector<SilhouetteView>& views, const Eigen::VectorXd& parameters,
@@ -228,6 +230,8 @@ TrackedFrame Tracker::Finalise(int frame, const std::vector<SilhouetteView>& vie
   } else {
     before_previous_ = previous_;
     previous_ = parameters;
+    before_previous_frame_ = previous_frame_;
+    previous_frame_ = frame;
     // The physics prior, for the body as measured (frames are final only once it is); then
     // this frame joins its window.
     if (physics_options_ && !physics_) {
@@ -377,7 +381,11 @@ std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> 
     StartWindow(frame, std::move(views));
   } else {
     const auto start = std::chrono::steady_clock::now();
-    const Eigen::VectorXd prediction = Predict(*previous_, before_previous_ ? &*before_previous_ : nullptr);
+    // Frames a live camera dropped: the motion is extrapolated over the gap, and the per-frame
+    // physics prior, whose differences assume consecutive frames, starts afresh.
+    const Eigen::VectorXd prediction = Predict(*previous_, before_previous_ ? &*before_previous_ : nullptr,
+                                               frame - previous_frame_, previous_frame_ - before_previous_frame_);
+    if (physics_ && frame != previous_frame_ + 1) physics_->Reset();
     ExtraResiduals physics_terms;
     if (physics_) {
       physics_terms = [this](ceres::Problem* problem, double* parameters) { physics_->AddResiduals(problem, parameters); };

@@ -127,8 +127,11 @@ class Tracker {
   // the fitter and returns the pose refitted with it.
   Eigen::VectorXd MeasureScale(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
                                int* iterations);
-  // The damped constant-velocity prediction from the last two poses (the last alone if one).
-  Eigen::VectorXd Predict(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous) const;
+  // The damped constant-velocity prediction from the last two poses (the last alone if one):
+  // `previous` plus the damped velocity from `before_previous`, `last_step` frames before it,
+  // over `steps` frames.
+  Eigen::VectorXd Predict(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous, int steps = 1,
+                          int last_step = 1) const;
   // Starts a window on a frame where the person is found.
   void StartWindow(int frame, std::vector<SilhouetteView> views);
   // Follows every hypothesis into the next held frame.
@@ -154,6 +157,7 @@ class Tracker {
   std::unique_ptr<PoseFitter> fitter_;
   Mesh mesh_;
   std::optional<Eigen::VectorXd> previous_, before_previous_;
+  int previous_frame_ = 0, before_previous_frame_ = 0;  // their frame numbers (live runs skip dropped frames)
   std::vector<HeldFrame> held_;
   std::vector<Hypothesis> hypotheses_;
   std::optional<PhysicsOptions> physics_options_;

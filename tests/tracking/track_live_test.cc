@@ -88,5 +88,18 @@ TEST(TrackLiveTest, TracksCamerasFromTheirFramesWithTheEmptySceneFirst) {
   fs::remove_all(folder);
 }
 
+// Live groups are numbered by their capture time: a group the tracker was too slow to take
+// leaves a gap, capture jitter does not, and numbers always increase.
+TEST(TrackLiveTest, FramesAreNumberedByCaptureTime) {
+  const double fps = 30, start = 12.5;
+  std::vector<int> numbers;
+  int frame = -1;
+  for (double offset : {0.0, 0.034, 0.066, 0.166, 0.2, 0.2, 0.195, 1.0}) {
+    frame = LiveFrameNumber(start + offset, start, fps, frame);
+    numbers.push_back(frame);
+  }
+  EXPECT_EQ(numbers, (std::vector<int>{0, 1, 2, 5, 6, 7, 8, 30}));
+}
+
 }  // namespace
 }  // namespace mocap
