@@ -41,17 +41,16 @@ struct LiveTrackJob {
   const std::atomic<bool>* stop = nullptr;
 };
 
-// Tracks the sources' frames into `job.out`, numbered by LiveFrameNumber. A camera without a
-// frame in a group (dropped by
-// a slow consumer, undecodable, ended) is left out of that frame and recorded in
-// summary.json "input_problems"; summary.json also gives each camera's read figures (frames
-// read, corrupt, dropped) and the rates. Throws InputError naming the file or device for a
-// calibration that does not match the sources (count, names, image size) or a missing plate.
 // The frame number of a group captured at `timestamp_s`: its time since the run's first group
 // at the nominal `fps`, after `previous_frame` (−1 for the first group). Groups a slow tracker
 // dropped leave gaps, so "time_s" and the physics prior see the capture times.
 int LiveFrameNumber(double timestamp_s, double first_timestamp_s, double fps, int previous_frame);
 
+// Tracks the sources' frames into `job.out`, numbered by LiveFrameNumber. A camera without a
+// frame in a group (dropped by a slow consumer, undecodable, ended) is left out of that frame and
+// recorded in summary.json "input_problems"; summary.json also gives each camera's read figures
+// (frames read, corrupt, dropped) and the rates. Throws InputError naming the file or device for
+// a calibration that does not match the sources (count, names, image size) or a missing plate.
 SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_ptr<FrameSource>> sources,
                              const BodyModel& model, const Rig& rig, const TrackerOptions& options,
                              const SilhouetteOptions& silhouettes);
