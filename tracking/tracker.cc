@@ -197,11 +197,15 @@ Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& 
   return fit.parameters;
 }
 
+Eigen::VectorXd PredictPose(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous, double damping,
+                            int steps, int last_step) {
+  if (before_previous == nullptr) return previous;
+  return previous + damping * static_cast<double>(steps) / std::max(1, last_step) * (previous - *before_previous);
+}
+
 Eigen::VectorXd Tracker::Predict(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous, int steps,
                                  int last_step) const {
-  if (before_previous == nullptr) return previous;
-  return previous + options_.velocity_damping * static_cast<double>(steps) / std::max(1, last_step) *
-                        (previous - *before_previous);
+  return PredictPose(previous, before_previous, options_.velocity_damping, steps, last_step);
 }
 
 TrackedFrame Tracker::Finalise(int frame, const std::vector<SilhouetteView>& views, const Eigen::VectorXd& parameters,

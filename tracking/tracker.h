@@ -57,6 +57,12 @@ struct TrackedFrame {
   Eigen::VectorXd joint_torques;
 };
 
+// The damped constant-velocity prediction of a pose: `previous` plus `damping` times the
+// velocity from `before_previous` (null: no motion), taken `last_step` frames before it, over
+// `steps` frames (more than one when frames were dropped).
+Eigen::VectorXd PredictPose(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous, double damping,
+                            int steps, int last_step);
+
 class Tracker {
  public:
   Tracker(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options,
@@ -127,9 +133,7 @@ class Tracker {
   // the fitter and returns the pose refitted with it.
   Eigen::VectorXd MeasureScale(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
                                int* iterations);
-  // The damped constant-velocity prediction from the last two poses (the last alone if one):
-  // `previous` plus the damped velocity from `before_previous`, `last_step` frames before it,
-  // over `steps` frames.
+  // PredictPose with the tracker's velocity damping.
   Eigen::VectorXd Predict(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous, int steps = 1,
                           int last_step = 1) const;
   // Starts a window on a frame where the person is found.

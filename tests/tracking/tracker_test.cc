@@ -30,6 +30,16 @@ using testing::FastTrackerOptions;
 using testing::RenderRingWalk;
 using testing::kSource;
 
+// The start of the next frame's solve: the damped velocity carried over as many frames as have
+// passed since the last one (a live camera drops frames when the tracker falls behind).
+TEST(TrackerTest, PredictionSpansDroppedFrames) {
+  const Eigen::VectorXd before = Eigen::Vector2d(1.0, -2.0), previous = Eigen::Vector2d(2.0, -1.0);
+  EXPECT_TRUE(PredictPose(previous, nullptr, 0.7, 3, 1).isApprox(previous));
+  EXPECT_TRUE(PredictPose(previous, &before, 0.7, 1, 1).isApprox(Eigen::Vector2d(2.7, -0.3)));
+  EXPECT_TRUE(PredictPose(previous, &before, 0.7, 3, 1).isApprox(Eigen::Vector2d(4.1, 1.1)));  // two frames dropped
+  EXPECT_TRUE(PredictPose(previous, &before, 0.7, 1, 2).isApprox(Eigen::Vector2d(2.35, -0.65)));  // a gap before
+}
+
 TEST(PoseFitterTest, PointJacobianMatchesFiniteDifferences) {
   const BodyModel& model = DefaultModel();
   const Rig& rig = DefaultRig();
