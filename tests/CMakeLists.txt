@@ -54,6 +54,7 @@ mocap_add_test(tracking mjcf_export_test LIBS mocap_tracking mujoco::mujoco)
 mocap_add_test(tracking contacts_test LIBS mocap_tracking)
 mocap_add_test(tracking physics_prior_test LIBS mocap_tracking)
 mocap_add_test(tracking physics_refiner_test LIBS mocap_tracking)
+mocap_add_test(tracking refine_track_test LIBS mocap_tracking)
 mocap_add_test(tracking export_test LIBS mocap_tracking TinyGLTF::TinyGLTF opencv_videoio)
 
 mocap_add_test(e2e configs_test LIBS mocap_tracking)

@@ -112,4 +112,38 @@ PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
   return options;
 }
 
+nlohmann::json PhysicsOptionsJson(const PhysicsOptions& options) {
+  const ContactOptions& c = options.contacts;
+  const PhysicsPriorOptions& p = options.prior;
+  const PhysicsRefineOptions& r = options.refine;
+  return {{"write_dynamics", options.write_dynamics},
+          {"inertia", {{"density_kg_m3", options.inertia.density_kg_m3}, {"voxel_size_m", options.inertia.voxel_size_m}}},
+          {"contacts",
+           {{"friction_coefficient", c.friction_coefficient},
+            {"engage_speed_m_s", c.engage_speed_m_s},
+            {"release_speed_m_s", c.release_speed_m_s},
+            {"flight_force_share", c.flight_force_share},
+            {"engage_force_share", c.engage_force_share},
+            {"release_force_share", c.release_force_share},
+            {"moment_length_m", c.moment_length_m},
+            {"joint_torque_weight", c.joint_torque_weight},
+            {"hands", c.hands},
+            {"difference_frames", c.difference_frames}}},
+          {"prior",
+           {{"root_weight", p.root_weight},
+            {"torque_weight", p.torque_weight},
+            {"torque_smoothness_weight", p.torque_smoothness_weight},
+            {"no_slip_weight", p.no_slip_weight},
+            {"dynamics_loss_scale", p.dynamics_loss_scale}}},
+          {"refine",
+           {{"window_frames", r.window_frames},
+            {"translation_sigma_m", r.translation_sigma_m},
+            {"rotation_sigma_rad", r.rotation_sigma_rad},
+            {"joint_sigma_m", r.joint_sigma_m},
+            {"physics_scale", r.physics_scale},
+            {"joint_torque_units", r.joint_torque_units},
+            {"torque_smoothness_weight", r.torque_smoothness_weight},
+            {"max_iterations", r.max_iterations}}}};
+}
+
 }  // namespace mocap

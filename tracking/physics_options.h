@@ -4,6 +4,8 @@
 
 #include <filesystem>
 
+#include <nlohmann/json.hpp>
+
 #include "tracking/contacts.h"
 #include "tracking/inertia.h"
 
@@ -70,5 +72,10 @@ struct PhysicsOptions {
 // Reads a physics config; absent keys keep the defaults. Throws InputError naming the file and
 // the key of an unknown key, a wrong type or a value out of range.
 PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path);
+
+// Every setting as the config file spells it (sections and keys of configs/physics.json, no
+// "description"): what a run records in its summary.json, and what ReadPhysicsOptions reads
+// back to the same options.
+nlohmann::json PhysicsOptionsJson(const PhysicsOptions& options);
 
 }  // namespace mocap

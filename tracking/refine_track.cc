@@ -63,15 +63,13 @@ RefineTrackStats RefineTrack(const BodyModel& model, const Rig& rig, const fs::p
     WriteFileAtomically(out / "poses" / name, json.dump(1) + "\n");
   }
   nlohmann::json summary = fs::exists(track / "summary.json") ? ReadJsonFile(track / "summary.json") : nlohmann::json::object();
-  const PhysicsRefineOptions& refine = options.refine;
   stats.ms_per_frame = refine_ms / std::max(1, stats.refined);
   summary["physics_refinement"] = {{"from", track.string()},
-                                   {"window_frames", refine.window_frames},
-                                   {"translation_sigma_m", refine.translation_sigma_m},
-                                   {"rotation_sigma_rad", refine.rotation_sigma_rad},
-                                   {"physics_scale", refine.physics_scale},
+                                   {"lag_frames", PhysicsRefiner::LagFrames(options.refine)},
                                    {"frames_refined", stats.refined},
-                                   {"ms_per_frame", stats.ms_per_frame}};
+                                   {"ms_per_frame", stats.ms_per_frame},
+                                   {"silhouette_iou", "of the tracker's fit, before the refinement"},
+                                   {"settings", PhysicsOptionsJson(options)}};
   WriteFileAtomically(out / "summary.json", summary.dump(1) + "\n");
   return stats;
 }

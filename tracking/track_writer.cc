@@ -264,11 +264,7 @@ SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& o
       const PhysicsRefineOptions& refine = setup_.physics->refine;
       summary["physics"] = {{"enabled", true},
                             {"mode", "windowed refinement of the tracker's fits (tracking/physics_refiner.h)"},
-                            {"window_frames", refine.window_frames},
                             {"lag_frames", PhysicsRefiner::LagFrames(refine)},
-                            {"contacts_difference_frames", setup_.physics->contacts.difference_frames},
-                            {"joint_sigma_m", refine.joint_sigma_m},
-                            {"physics_scale", refine.physics_scale},
                             {"refine_ms_per_frame", refine_ms_ / std::max(1, stats.tracked)},
                             {"silhouette_iou", "of the tracker's fit, before the refinement"},
                             {"total_mass_kg", mass}};
@@ -276,6 +272,7 @@ SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& o
       summary["physics"] = {{"enabled", true}, {"mode", "per-frame prior in the tracker (tracking/physics_prior.h)"},
                             {"contacts_lag_frames", 1}, {"total_mass_kg", mass}};
     }
+    summary["physics"]["settings"] = PhysicsOptionsJson(*setup_.physics);
   }
   for (const auto& [key, value] : extra.items()) summary[key] = value;
   WriteFileAtomically(setup_.out / "summary.json", summary.dump(1) + "\n");

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "capture/sequence_silhouettes.h"
+#include "core/config.h"
 #include "core/error.h"
 #include "model/rig.h"
 #include "tracking/physics_options.h"
@@ -66,6 +67,34 @@ TEST(ConfigsTest, PhysicsConfigRejectsUnknownKeysAndBadValues) {
   EXPECT_NE(message_of(R"({"contacts": {"release_speed_m_s": 0.1}})").find("release_speed_m_s"), std::string::npos);
   EXPECT_NE(message_of(R"({"contacts": {"difference_frames": 0}})").find("difference_frames"), std::string::npos);
   EXPECT_NE(message_of(R"({"contact": {}})").find("'contact'"), std::string::npos);
+  fs::remove_all(folder);
+}
+
+// What a run records of its physics settings (summary.json) is the whole config: every section
+// and key of the shipped file, with its values, and it reads back to the same options.
+TEST(ConfigsTest, PhysicsSettingsAsRecordedReadBackTheSame) {
+  const fs::path shipped = fs::path(MOCAP_SOURCE_DIR) / "configs" / "physics.json";
+  nlohmann::json file = ReadJsonFile(shipped);
+  file.erase("description");
+  const nlohmann::json recorded = PhysicsOptionsJson(ReadPhysicsOptions(shipped));
+  EXPECT_EQ(recorded, file) << recorded.dump(1);
+
+  // Every value away from the shipped one still reads back (no key is left to its default).
+  PhysicsOptions changed = ReadPhysicsOptions(shipped);
+  changed.write_dynamics = !changed.write_dynamics;
+  changed.inertia.density_kg_m3 += 1;
+  changed.contacts.release_speed_m_s += 0.1;
+  changed.contacts.hands = !changed.contacts.hands;
+  changed.contacts.difference_frames += 1;
+  changed.prior.dynamics_loss_scale += 1;
+  changed.refine.window_frames += 1;
+  changed.refine.joint_torque_units = !changed.refine.joint_torque_units;
+  changed.refine.max_iterations += 1;
+  const fs::path folder = fs::temp_directory_path() / "mocap_configs_test_recorded";
+  fs::create_directories(folder);
+  std::ofstream(folder / "physics.json") << PhysicsOptionsJson(changed).dump(1);
+  EXPECT_EQ(PhysicsOptionsJson(ReadPhysicsOptions(folder / "physics.json")), PhysicsOptionsJson(changed));
+  EXPECT_NE(PhysicsOptionsJson(changed), recorded);
   fs::remove_all(folder);
 }
 
