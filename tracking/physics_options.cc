@@ -17,10 +17,10 @@ bool PhysicsPriorOptions::Check() const {
 bool PhysicsRefineOptions::Check() const {
   const bool ok = window_frames >= 0 && window_frames != 1 && window_frames != 2 && translation_sigma_m > 0 &&
                   rotation_sigma_rad > 0 && joint_sigma_m >= 0 && physics_scale >= 0 && torque_smoothness_weight >= 0 &&
-                  max_iterations >= 1;
+                  dynamics_group_loss_scale >= 0 && max_iterations >= 1;
   if (!ok) {
     spdlog::error("physics refine options: window_frames 0 or at least 3, sigmas positive, physics_scale and "
-                  "torque_smoothness_weight not negative, max_iterations at least 1");
+                  "torque_smoothness_weight and dynamics_group_loss_scale not negative, max_iterations at least 1");
   }
   return ok;
 }
@@ -103,6 +103,8 @@ PhysicsOptions ReadPhysicsOptions(const std::filesystem::path& path) {
     refine.Read("joint_torque_units", &r.joint_torque_units);
     refine.Read("torque_smoothness_weight", &r.torque_smoothness_weight);
     CheckValue(r.torque_smoothness_weight >= 0, refine, "torque_smoothness_weight", "must not be negative");
+    refine.Read("dynamics_group_loss_scale", &r.dynamics_group_loss_scale);
+    CheckValue(r.dynamics_group_loss_scale >= 0, refine, "dynamics_group_loss_scale", "must not be negative");
     refine.Read("max_iterations", &r.max_iterations);
     CheckValue(r.max_iterations >= 1, refine, "max_iterations", "must be at least 1");
     refine.Finish();
@@ -143,6 +145,7 @@ nlohmann::json PhysicsOptionsJson(const PhysicsOptions& options) {
             {"physics_scale", r.physics_scale},
             {"joint_torque_units", r.joint_torque_units},
             {"torque_smoothness_weight", r.torque_smoothness_weight},
+            {"dynamics_group_loss_scale", r.dynamics_group_loss_scale},
             {"max_iterations", r.max_iterations}}}};
 }
 

@@ -51,6 +51,11 @@ struct PhysicsRefineOptions {
   // Weight of the rows that pull each frame's joint torques towards the mean of its neighbours'
   // (in the units above; times physics_scale): smooth torques are what a body does.
   double torque_smoothness_weight = 10;
+  // When positive, the dynamics rows get a Cauchy loss of this scale per group (the six root
+  // rows; each coordinate's torque and smoothness rows) instead of prior.dynamics_loss_scale on
+  // a frame's rows together: a lost limb's torques then no longer switch off the smoothing of
+  // the rest of the body.
+  double dynamics_group_loss_scale = 0;
   int max_iterations = 3;
   bool Check() const;  // logs each violated constraint and returns false
 };

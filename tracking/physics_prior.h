@@ -55,6 +55,10 @@ struct DynamicsResidualData {
   double root_scale = 1;
   double torque_scale = 1;
   double smoothness_scale = 1;
+  // When positive, a Cauchy loss of this scale on each group of rows apart (the six root rows;
+  // each coordinate's torque and smoothness rows), applied inside the residual, instead of one
+  // loss on the whole block: one limb's wrong motion then no longer turns the others' rows off.
+  double group_loss_scale = 0;
 };
 
 // Inverse dynamics at the middle of three consecutive frames (central differences).
@@ -169,10 +173,35 @@ bool DynamicsResidual::operator()(T const* const* parameters, T* residuals) cons
   for (int i = 0; i < 6; ++i) residuals[i] = T(data.root_scale / weight) * tau[i];
   const bool units = data.torque_units.size() == n - 6;
   for (int i = 6; i < n; ++i) residuals[i] = T(data.torque_scale / (units ? data.torque_units[i - 6] : weight)) * tau[i];
-  if (data.previous_joint_torques.size() == n - 6) {
+  const bool smoothness = data.previous_joint_torques.size() == n - 6;
+  if (smoothness) {
     for (int i = 6; i < n; ++i) {
       residuals[n - 6 + i] = T(data.smoothness_scale / (units ? data.torque_units[i - 6] : weight)) *
                              (tau[i] - T(data.previous_joint_torques[i - 6]));
+    }
+  }
+  if (data.group_loss_scale > 0) {
+    // r -> r · sqrt(ρ(|r|²) / |r|²) over a group, ρ(s) = c² log(1 + s / c²): the group's cost is
+    // then ½ ρ(|r|²), and autodiff carries the chain rule.
+    const double c2 = data.group_loss_scale * data.group_loss_scale;
+    const auto robust = [&](std::initializer_list<int> rows, int first, int count) {
+      T sum(0.0);
+      for (int row : rows) sum += residuals[row] * residuals[row];
+      for (int row = first; row < first + count; ++row) sum += residuals[row] * residuals[row];
+      if (!(sum > T(1e-12 * c2))) return;
+      using std::log1p;
+      using std::sqrt;
+      const T factor = sqrt(T(c2) * log1p(sum / T(c2)) / sum);
+      for (int row : rows) residuals[row] *= factor;
+      for (int row = first; row < first + count; ++row) residuals[row] *= factor;
+    };
+    robust({}, 0, 6);
+    for (int i = 6; i < n; ++i) {
+      if (smoothness) {
+        robust({i, n - 6 + i}, 0, 0);
+      } else {
+        robust({i}, 0, 0);
+      }
     }
   }
   return true;

@@ -247,7 +247,10 @@ void PhysicsRefiner::Solve() {
     }
     const size_t num_forces = 4 * frame.data.contacts.size();
     double* forces = num_forces > 0 ? frame.blocks.back() : nullptr;
-    ceres::LossFunction* loss = weights.dynamics_loss_scale > 0 ? new ceres::CauchyLoss(weights.dynamics_loss_scale) : nullptr;
+    // One robust loss per row group inside the residual, or one on the frame's rows together.
+    frame.data.group_loss_scale = refine.dynamics_group_loss_scale;
+    const bool block_loss = refine.dynamics_group_loss_scale == 0 && weights.dynamics_loss_scale > 0;
+    ceres::LossFunction* loss = block_loss ? new ceres::CauchyLoss(weights.dynamics_loss_scale) : nullptr;
     problem.AddResidualBlock(DynamicsResidual::Create(std::move(frame.data)), loss, frame.blocks);
     for (size_t i = 0; i < num_forces; ++i) problem.SetParameterLowerBound(forces, static_cast<int>(i), 0.0);
   }

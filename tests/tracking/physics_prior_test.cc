@@ -1,5 +1,6 @@
 #include "tracking/physics_prior.h"
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -94,6 +95,36 @@ TEST(PhysicsPriorTest, DynamicsResidualsByHand) {
   EXPECT_LT(left_over.head<3>().norm(), 1e-9);
 }
 
+// With group_loss_scale c, each group of rows r (the six root rows; a coordinate's torque and
+// smoothness rows) comes out scaled so that its squared norm is ρ(|r|²) = c² log(1 + |r|²/c²):
+// small rows stay as they are, large ones are bounded per group, and one large group leaves
+// the others untouched.
+TEST(PhysicsPriorTest, GroupLossBoundsEachGroupApart) {
+  const int n = DefaultBody().num_coordinates;
+  Eigen::VectorXd q = Standing(), bent = Standing();
+  bent[10] += 0.4;  // one joint bent: its torque rows grow
+  DynamicsResidualData plain = DataWith({});
+  plain.torque_units = Eigen::VectorXd::Constant(n - 6, 2.0);  // N m: torque rows of a few units
+  DynamicsResidualData robust = plain;
+  robust.group_loss_scale = 0.8;
+  const std::unique_ptr<ceres::CostFunction> raw(DynamicsResidual::Create(plain)), bounded(DynamicsResidual::Create(robust));
+  const Eigen::VectorXd r = Evaluate(*raw, {q.data(), q.data(), bent.data()});
+  const Eigen::VectorXd g = Evaluate(*bounded, {q.data(), q.data(), bent.data()});
+  const double c2 = 0.8 * 0.8;
+  auto rho = [c2](double s) { return c2 * std::log1p(s / c2); };
+  EXPECT_NEAR(g.head<6>().squaredNorm(), rho(r.head<6>().squaredNorm()), 1e-9);
+  int bounded_groups = 0;
+  for (int i = 6; i < n; ++i) {
+    const double raw_norm = r[i] * r[i] + r[n - 6 + i] * r[n - 6 + i];
+    const double out_norm = g[i] * g[i] + g[n - 6 + i] * g[n - 6 + i];
+    EXPECT_NEAR(out_norm, rho(raw_norm), 1e-9 * std::max(1.0, raw_norm)) << i;
+    // Same direction within the group.
+    EXPECT_GE(r[i] * g[i], 0.0) << i;
+    bounded_groups += raw_norm > 4 * c2;
+  }
+  EXPECT_GE(bounded_groups, 1);  // the check reaches the loss's bounded part
+}
+
 TEST(PhysicsPriorTest, NoSlipResidualByHand) {
   const Eigen::VectorXd q = Standing();
   const std::vector<ActiveContact> heels = HeelContacts(q);
@@ -169,6 +200,8 @@ TEST(PhysicsPriorTest, GradientsMatchCentralDifferences) {
     DynamicsResidualData data = DataWith(HeelContacts(previous));
     // Per-joint torque units (the refiner's) on one trial: they scale the torque and smoothness rows.
     if (trial == 1) data.torque_units = Eigen::VectorXd::LinSpaced(DefaultBody().num_coordinates - 6, 2.0, 80.0);
+    // The refiner's Cauchy loss per row group, inside the residual, on another.
+    if (trial == 2) data.group_loss_scale = 0.8;
     const std::unique_ptr<ceres::CostFunction> dynamics(DynamicsResidual::Create(std::move(data)));
     std::vector<double> mix(8);
     for (double& value : mix) value = push(random);

@@ -95,10 +95,10 @@ TEST(PhysicsRefinerTest, SmoothsANoisyWalkWithoutLeavingIt) {
   const TrajectoryScore before = Score(noisy, truth), after = Score(refined, truth), exact = Score(truth, truth);
   std::printf("noisy walk: joints %.1f mm off, jitter %.0f m/s3; refined: %.1f mm, %.0f m/s3; truth's jitter %.0f m/s3\n",
               before.joint_error_mm, before.jitter_m_s3, after.joint_error_mm, after.jitter_m_s3, exact.jitter_m_s3);
-  // Measured 2026-12-15 with the shipped settings (window 6, torque smoothness 10, 2 iterations):
-  // jitter over the truth's 3147 -> 736 m/s3, joints 28.4 -> 20.4 mm off (window 5, no torque
-  // smoothness, 3 iterations: 638 m/s3, 23.0 mm; this white noise on every coordinate is harsher
-  // than a tracker's, on whose tracks the shipped settings do better: scripts/physics_benchmark.sh).
+  // Measured 2026-12-15 with the shipped settings (window 6, torque smoothness 10, the Cauchy
+  // loss 0.8 per row group, 2 iterations): jitter over the truth's 3147 -> 551 m/s3, joints
+  // 28.4 -> 20.0 mm off (one loss on each frame's rows: 736 m/s3, 20.4 mm; window 5, no torque
+  // smoothness, 3 iterations: 638 m/s3, 23.0 mm).
   EXPECT_LT(after.jitter_m_s3 - exact.jitter_m_s3, 0.6 * (before.jitter_m_s3 - exact.jitter_m_s3));
   EXPECT_LT(after.joint_error_mm, before.joint_error_mm + 2.0);
 }
