@@ -15,6 +15,8 @@
 #pragma once
 
 #include <array>
+#include <cmath>
+#include <initializer_list>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -184,23 +186,21 @@ bool DynamicsResidual::operator()(T const* const* parameters, T* residuals) cons
     // r -> r · sqrt(ρ(|r|²) / |r|²) over a group, ρ(s) = c² log(1 + s / c²): the group's cost is
     // then ½ ρ(|r|²), and autodiff carries the chain rule.
     const double c2 = data.group_loss_scale * data.group_loss_scale;
-    const auto robust = [&](std::initializer_list<int> rows, int first, int count) {
+    const auto robust = [&](std::initializer_list<int> rows) {
       T sum(0.0);
       for (int row : rows) sum += residuals[row] * residuals[row];
-      for (int row = first; row < first + count; ++row) sum += residuals[row] * residuals[row];
-      if (!(sum > T(1e-12 * c2))) return;
+      if (!(sum > T(1e-12 * c2))) return;  // ρ(s) = s near 0
       using std::log1p;
       using std::sqrt;
       const T factor = sqrt(T(c2) * log1p(sum / T(c2)) / sum);
       for (int row : rows) residuals[row] *= factor;
-      for (int row = first; row < first + count; ++row) residuals[row] *= factor;
     };
-    robust({}, 0, 6);
+    robust({0, 1, 2, 3, 4, 5});
     for (int i = 6; i < n; ++i) {
       if (smoothness) {
-        robust({i, n - 6 + i}, 0, 0);
+        robust({i, n - 6 + i});
       } else {
-        robust({i}, 0, 0);
+        robust({i});
       }
     }
   }
