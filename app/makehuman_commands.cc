@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 
@@ -214,7 +215,7 @@ CommandRunner DefineRetarget(CLI::App* command) {
   command->add_option("--sheet-frames", options->sheet_frames, "Frames on the sheet")->capture_default_str();
   command->footer(
       "Retargets a clip onto a MakeHuman subject's cmu_mb skeleton (rest poses aligned, root path\n"
-      "scaled by leg length, soles put on the floor z = 0) and writes one frame JSON per frame.\n"
+      "scaled by leg length, feet turned to stand flat where they stand still, soles put on the floor z = 0) and writes one frame JSON per frame.\n"
       "Example: mocap retarget data/motion/cmu/12_03_walk.bvh --out out/walk --sheet out/walk.png");
   return [options]() {
     namespace fs = std::filesystem;
@@ -233,8 +234,11 @@ CommandRunner DefineRetarget(CLI::App* command) {
       WriteFramePose(model, FramePose{frame, frame / options->fps, shape, clip.poses[frame]},
                      out / "poses" / FrameFileName(frame, "json"));
     }
-    spdlog::info("{} frames at {} fps, root path scaled by {:.4f}, lowered {:.1f} mm onto the floor; wrote {}",
-                 num_frames, options->fps, clip.root_scale, 1000 * clip.lowered_m, out.string());
+    spdlog::info("{} frames at {} fps, root path scaled by {:.4f}, feet flattened by {:.1f}° left ({} stance frames), "
+                 "{:.1f}° right ({}), lowered {:.1f} mm onto the floor; wrote {}",
+                 num_frames, options->fps, clip.root_scale, clip.feet.left.tilt_rad * 180 / M_PI,
+                 clip.feet.left.stance_frames.size(), clip.feet.right.tilt_rad * 180 / M_PI, clip.feet.right.stance_frames.size(),
+                 1000 * clip.lowered_m, out.string());
     if (!options->sheet.empty()) {
       std::vector<Mesh> meshes;
       std::vector<std::string> labels;

@@ -137,6 +137,7 @@ CommandRunner DefineRender(CLI::App* command) {
     std::vector<Pose> poses(clip.poses.begin() + options->first, clip.poses.begin() + options->first + count);
     CentreMotion(centre_xy, &poses);
 
+    options->render.foot_floor_m = {clip.feet.left.floor_m, clip.feet.right.floor_m};
     options->render.description = "mocap render: " + fs::path(clip_path).filename().string() + " on " + model.Name() +
                                   (options->calibration.empty() ? ", ring of " + std::to_string(options->ring.num_cameras)
                                                                 : ", rig " + options->calibration) +
@@ -147,6 +148,12 @@ CommandRunner DefineRender(CLI::App* command) {
                 options->out.c_str(), stats.frames, stats.cameras, stats.total_seconds, stats.render_ms_per_frame);
     std::printf("  mask IoU against exact %.4f; contact share left %.2f, right %.2f\n", stats.mask_iou,
                 stats.left_contact_fraction, stats.right_contact_fraction);
+    std::printf("  feet flattened by %.1f deg left, %.1f deg right (stance frames in the clip: %d, %d), standing "
+                "%.1f and %.1f mm above the floor\n",
+                clip.feet.left.tilt_rad * 180 / M_PI, clip.feet.right.tilt_rad * 180 / M_PI,
+                static_cast<int>(clip.feet.left.stance_frames.size()),
+                static_cast<int>(clip.feet.right.stance_frames.size()), 1000 * clip.feet.left.floor_m,
+                1000 * clip.feet.right.floor_m);
     if (!options->sheet.empty()) {
       std::vector<std::string> cameras;
       for (const Camera& camera : calibration.cameras) cameras.push_back(camera.name);

@@ -98,6 +98,7 @@ bool SequenceRenderOptions::Check() const {
   if (mask_noise_level < 0 || mask_noise_level > 3) fail("the mask noise level must be 0, 1, 2 or 3");
   if (!(sensor_noise >= 0 && sensor_noise < 64)) fail("sensor noise must be in [0, 64)");
   if (!(contact_height_m > 0) || !(contact_speed_m_s > 0)) fail("contact thresholds must be positive");
+  if (!std::isfinite(foot_floor_m[0]) || !std::isfinite(foot_floor_m[1])) fail("foot floor heights must be finite");
   if (threads < 0) fail("threads must not be negative");
   return ok;
 }
@@ -218,7 +219,8 @@ std::vector<std::map<std::string, bool>> FloorFootContacts(const BodyModel& mode
         const Eigen::Vector2d step = joints[after].col(joint).head<2>() - joints[before].col(joint).head<2>();
         speed = std::min(speed, step.norm() * options.fps / (after - before));
       }
-      contacts[f][names[side]] = lowest[f][side] < options.contact_height_m && speed < options.contact_speed_m_s;
+      contacts[f][names[side]] =
+          lowest[f][side] - options.foot_floor_m[side] < options.contact_height_m && speed < options.contact_speed_m_s;
     }
   }
   return contacts;

@@ -5,6 +5,8 @@
 // per-foot contacts).
 #pragma once
 
+#include <array>
+
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -30,10 +32,13 @@ struct SequenceRenderOptions {
   // (images/<camera>/<frame>.png).
   bool video = true;
   uint64_t seed = 1;
-  // A foot is in contact while its lowest vertex is within this height of the floor and it
-  // moves slower than contact_speed horizontally.
+  // A foot is in contact while its lowest vertex is within this height of where that foot
+  // stands (foot_floor_m) and it moves slower than contact_speed horizontally.
   double contact_height_m = 0.03;
   double contact_speed_m_s = 0.5;
+  // Per foot (left, right), the height of its lowest vertex where it stands still: 0 on a flat
+  // floor; a retargeted clip's legs may stand a few centimetres apart (StanceFootCorrection).
+  std::array<double, 2> foot_floor_m = {0, 0};
   int threads = 0;  // 0: all cores
   // Written into sequence.json "source".
   std::string description;
@@ -67,9 +72,9 @@ SequenceRenderStats RenderSequence(const BodyModel& model, const BodyShape& shap
                                    const Calibration& calibration, const SequenceRenderOptions& options,
                                    const std::filesystem::path& out, bool replace);
 
-// The ground truth's foot contacts of a motion (world Z up, floor z = 0), as RenderSequence
-// writes them: per frame, "LeftFoot" and "RightFoot" are in contact while the foot's lowest
-// vertex is within options.contact_height_m of the floor and the slower of its ankle and ball
+// The ground truth's foot contacts of a motion (world Z up), as RenderSequence writes them: per
+// frame, "LeftFoot" and "RightFoot" are in contact while the foot's lowest vertex is within
+// options.contact_height_m of its floor (options.foot_floor_m) and the slower of its ankle and ball
 // moves slower than options.contact_speed_m_s horizontally (central differences at options.fps).
 std::vector<std::map<std::string, bool>> FloorFootContacts(const BodyModel& model, const BodyShape& shape,
                                                            const std::vector<Pose>& poses,

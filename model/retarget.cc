@@ -216,6 +216,84 @@ std::vector<int> FootVertices(const BodyModel& model, const std::string& side) {
   return vertices;
 }
 
+StanceFootCorrection FlattenStanceFeet(const RetargetSkeleton& target, RetargetedMotion* motion,
+                                       const StanceOptions& options) {
+  const int num_bones = static_cast<int>(target.bone_names.size());
+  const int num_frames = motion->NumFrames();
+  StanceFootCorrection result;
+  if (num_frames < 3) return result;
+  std::vector<std::vector<Eigen::Vector3d>> heads(num_frames, std::vector<Eigen::Vector3d>(num_bones));
+  for (int frame = 0; frame < num_frames; ++frame) {
+    const std::vector<RigidTransformd> transforms = RetargetedBoneTransforms(target, *motion, frame);
+    for (int bone = 0; bone < num_bones; ++bone) heads[frame][bone] = transforms[bone] * target.heads_m.col(bone);
+  }
+  auto speed = [&](int bone, int frame) {
+    const int before = std::max(0, frame - 1), after = std::min(num_frames - 1, frame + 1);
+    return (heads[after][bone] - heads[before][bone]).norm() * motion->fps / (after - before);
+  };
+  auto descends_from = [&](int bone, int ancestor) {
+    for (int b = bone; b >= 0; b = target.parents[b]) {
+      if (b == ancestor) return true;
+    }
+    return false;
+  };
+  // A bone is corrected on its own unless it moves as one piece with its parent.
+  auto follows_own_joint = [&](int bone) {
+    const int parent = target.parents[bone];
+    return !target.source_joints[bone].empty() &&
+           (parent < 0 || target.source_joints[bone] != target.source_joints[parent]);
+  };
+  std::vector<Eigen::Quaterniond> corrections(num_bones, Eigen::Quaterniond::Identity());
+  std::vector<bool> in_foot(num_bones, false);
+  for (const std::string side : {"Left", "Right"}) {
+    const auto name_of = [&](int bone) -> const std::string& { return target.bone_names[bone]; };
+    int foot = -1, ball = -1;
+    for (int bone = 0; bone < num_bones; ++bone) {
+      if (name_of(bone) == side + "Foot") foot = bone;
+    }
+    if (foot < 0) continue;
+    for (int bone = 0; bone < num_bones; ++bone) {
+      if (target.parents[bone] == foot && name_of(bone).find("Toe") != std::string::npos) ball = bone;
+    }
+    // Stance: ankle and ball both still, the ankle near its lowest over the clip.
+    double lowest_ankle = std::numeric_limits<double>::infinity();
+    for (int frame = 0; frame < num_frames; ++frame) lowest_ankle = std::min(lowest_ankle, heads[frame][foot].z());
+    std::vector<int> stance;
+    for (int frame = 0; frame < num_frames; ++frame) {
+      if (heads[frame][foot].z() > lowest_ankle + options.height_above_lowest_m) continue;
+      if (speed(foot, frame) > options.speed_m_s || (ball >= 0 && speed(ball, frame) > options.speed_m_s)) continue;
+      stance.push_back(frame);
+    }
+    StanceFootCorrection::Foot& report = side == std::string("Left") ? result.left : result.right;
+    report.stance_frames = stance;
+    if (static_cast<int>(stance.size()) < options.min_stance_frames) continue;
+    for (int bone = 0; bone < num_bones; ++bone) {
+      if (!descends_from(bone, foot)) continue;
+      in_foot[bone] = true;
+      if (!follows_own_joint(bone)) continue;
+      // World up seen from the bone's rest frame, averaged over stance; the rest model stands
+      // flat with up along +Y, so the correction turns +Y onto it.
+      Eigen::Vector3d up_in_rest = Eigen::Vector3d::Zero();
+      for (int frame : stance) up_in_rest += motion->bone_rotations[frame][bone].conjugate() * Eigen::Vector3d::UnitZ();
+      if (up_in_rest.norm() < 1e-9) continue;
+      corrections[bone] = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), up_in_rest.normalized());
+      if (bone == foot) report.tilt_rad = corrections[bone].angularDistance(Eigen::Quaterniond::Identity());
+    }
+  }
+  for (int frame = 0; frame < num_frames; ++frame) {
+    std::vector<Eigen::Quaterniond>& rotations = motion->bone_rotations[frame];
+    const std::vector<Eigen::Quaterniond> original = rotations;
+    for (int bone = 0; bone < num_bones; ++bone) {
+      if (!in_foot[bone]) continue;
+      const int parent = target.parents[bone];
+      rotations[bone] = follows_own_joint(bone)
+                            ? Eigen::Quaterniond(original[bone] * corrections[bone]).normalized()
+                            : Eigen::Quaterniond(rotations[parent] * original[parent].conjugate() * original[bone]).normalized();
+    }
+  }
+  return result;
+}
+
 double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, RetargetedMotion* motion) {
   const std::vector<int> sole_vertices = FootVertices(model, "");
   if (sole_vertices.empty() || motion->NumFrames() == 0) return 0;
@@ -239,9 +317,27 @@ RetargetedClip RetargetClipFile(const std::string& path, const BodyModel& model,
   const std::vector<std::string> unmapped = RenameJointsToCmuMotionBuilder(DetectJointNaming(clip), &clip);
   if (!unmapped.empty()) throw InputError(path + ": joints without a cmu_mb name, e.g. " + unmapped.front());
   clip = ResampleBvh(clip, fps);
-  RetargetedMotion motion = Retarget(clip, RetargetSkeletonOf(model, shape));
+  const RetargetSkeleton target = RetargetSkeletonOf(model, shape);
+  RetargetedMotion motion = Retarget(clip, target);
   RetargetedClip result;
+  result.feet = FlattenStanceFeet(target, &motion);
   result.lowered_m = GroundRetargetedMotion(model, shape, &motion);
+  BodyState<float> state(model);
+  SetShape(model, shape, &state);
+  for (const std::string side : {"Left", "Right"}) {
+    StanceFootCorrection::Foot& foot = side == std::string("Left") ? result.feet.left : result.feet.right;
+    const std::vector<int> vertices = FootVertices(model, side);
+    std::vector<double> heights;
+    for (int frame : foot.stance_frames) {
+      SetPose(model, RetargetedPose(model, motion, frame), &state);
+      double lowest = std::numeric_limits<double>::infinity();
+      for (int v : vertices) lowest = std::min(lowest, static_cast<double>(state.posed_vertices(2, v)));
+      heights.push_back(lowest);
+    }
+    if (heights.empty() || vertices.empty()) continue;
+    std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
+    foot.floor_m = heights[heights.size() / 2];
+  }
   result.root_scale = motion.root_scale;
   for (int frame = 0; frame < motion.NumFrames(); ++frame) result.poses.push_back(RetargetedPose(model, motion, frame));
   return result;

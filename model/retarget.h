@@ -75,6 +75,38 @@ Pose RetargetedPose(const BodyModel& model, const RetargetedMotion& motion, int 
 // starts with `side` ("Left", "Right", or "" for both).
 std::vector<int> FootVertices(const BodyModel& model, const std::string& side);
 
+// Where a foot stands still in a clip (FlattenStanceFeet).
+struct StanceOptions {
+  double speed_m_s = 0.25;               // ankle and ball (toe bone head) both slower than this
+  double height_above_lowest_m = 0.05;   // ankle within this of its lowest over the clip
+  int min_stance_frames = 5;             // fewer: the foot is left as it is
+};
+
+struct StanceFootCorrection {
+  struct Foot {
+    std::vector<int> stance_frames;  // where the foot stands still (StanceOptions)
+    double tilt_rad = 0;  // the foot bone's correction; 0 when none was made
+    // After grounding (RetargetClipFile): the median height of the foot's lowest vertex over its
+    // stance frames, 0 without any. The two legs of a retargeted clip may stand a few centimetres
+    // apart (the subject's hips sit in another place in the pelvis than the source's).
+    double floor_m = 0;
+  };
+  Foot left, right;
+};
+
+// Makes each foot stand flat where it stands still. A bone's rest alignment (its direction onto
+// the source bone's) says nothing of its roll or of where the sole lies around it, so a
+// retargeted foot stands tilted by whatever angle its source skeleton's ankle-to-toe line
+// makes with the target's sole: in the CMU walk on the default body, heel and toe tip stand
+// 2-8 cm apart in height. For each foot bone that follows its own source joint (the foot, the
+// toes), one constant rotation in its rest frame turns the rest model's up (+Y: the rest body
+// stands flat) onto the world up as the bone sees it on average over the foot's stance frames
+// (StanceOptions); pieces moving with a corrected bone keep their place on it. Rotations apply
+// from the stance frames to the whole clip, so a foot's roll and pitch in swing change by the
+// same angle, and the heading is kept (the smallest rotation between the two directions).
+StanceFootCorrection FlattenStanceFeet(const RetargetSkeleton& target, RetargetedMotion* motion,
+                                       const StanceOptions& options = {});
+
 // Puts the motion's soles on the floor z = 0: lowers (or raises) the root path by the first
 // quartile over frames of the lowest sole point of `model` (vertices of bones named *Foot or
 // *Toe*): a foot stands in most frames, while kneeling or flight frames are the few extremes
@@ -83,11 +115,12 @@ std::vector<int> FootVertices(const BodyModel& model, const std::string& side);
 double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, RetargetedMotion* motion);
 
 // A clip file retargeted onto a body: read, joints renamed to cmu_mb, resampled to `fps`,
-// retargeted, grounded; one pose per output frame.
+// retargeted, stance feet flattened (FlattenStanceFeet), grounded; one pose per output frame.
 struct RetargetedClip {
   std::vector<Pose> poses;
   double root_scale = 1;
   double lowered_m = 0;
+  StanceFootCorrection feet;
 };
 
 // Throws InputError naming the file when it cannot be read or has joints without a cmu_mb name.

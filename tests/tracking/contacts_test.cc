@@ -99,8 +99,8 @@ struct ClipScore {
   double benchmark_agreement = 0;
   int frames = 0;
   // Flight phases: runs of at least 5 frames (0.17 s) in which the truth has neither foot down
-  // (the walk's gaps of up to 3 frames at toe-off are the floor test's, not flights: walking has
-  // none; the hop's flight lasts 10 frames); found when some frame of the run has no foot
+  // (shorter gaps are the floor test's around toe-off, not flights: walking has none; the hop's
+  // flight lasts 8-10 frames); found when some frame of the run has no foot
   // contact in ours either.
   int truth_flights = 0;
   int found_flights = 0;
@@ -120,6 +120,7 @@ ClipScore ScoreClip(const std::string& clip, double fps, const ContactOptions& o
       RetargetClipFile((kSource / "data" / "motion" / "cmu" / clip).string(), model, shape, fps);
   SequenceRenderOptions render;
   render.fps = fps;
+  render.foot_floor_m = {retargeted.feet.left.floor_m, retargeted.feet.right.floor_m};
   const std::vector<std::map<std::string, bool>> truth = FloorFootContacts(model, shape, retargeted.poses, render);
   std::vector<Eigen::VectorXd> q;
   // The tracker's rig cannot hold every retargeted pose (fixed hip offsets, limits), so the
@@ -179,21 +180,49 @@ TEST(ContactsTest, GroundTruthMotionsContactsAndHopFlights) {
                 clip, score.frames, 100 * score.agreement, 100 * score.benchmark_agreement, score.found_flights,
                 score.truth_flights, score.flight_frames_found, score.flight_frames);
     if (std::getenv("MOCAP_CONTACT_TIMELINE") != nullptr) std::printf("%s\n", score.timeline.c_str());
-    // Measured 88.9, 86.8 and 95.1 % over the clips (82.2, 97.8 and 94.4 % in the benchmark's
-    // windows), differenced over three frames either side (89.3, 88.5, 96.7 % over one: clean
-    // motion needs no smoothing; NoisyMotionNeedsDifferencesOverSeveralFrames is why three). The
-    // misses are frames where the truth's floor test (lowest vertex within 3 cm, ankle or ball
-    // slower than 0.5 m/s) and the motion's own support disagree: the trailing foot still pushes
-    // for a few frames after the truth lifts it, and a foot hovering over the floor while
-    // standing carries weight.
-    EXPECT_GE(score.agreement, 0.86) << clip;
-    EXPECT_GE(score.benchmark_agreement, 0.75) << clip;
+    // Measured 95.0, 89.9 and 95.1 % over the clips (96.7, 96.7 and 91.1 % in the benchmark's
+    // windows), differenced over three frames either side (clean motion needs no smoothing;
+    // NoisyMotionNeedsDifferencesOverSeveralFrames is why three). Before the retargeting stood
+    // the feet flat and the truth measured each foot from where it stands (the walk's left foot
+    // stands 2 cm above the right), the walk agreed on 88.9 % (82.2 % in the window). The misses
+    // left are the few frames around each lift-off and landing where the truth's floor test
+    // (lowest vertex within 3 cm, ankle or ball slower than 0.5 m/s) and the motion's support
+    // disagree.
+    EXPECT_GE(score.agreement, 0.87) << clip;
+    EXPECT_GE(score.benchmark_agreement, 0.88) << clip;
     if (std::string(clip).find("hop") != std::string::npos) {
       EXPECT_GE(score.truth_flights, 1);
       EXPECT_EQ(score.found_flights, score.truth_flights);
       EXPECT_GE(score.flight_frames_found, 0.7 * score.flight_frames);
     }
   }
+}
+
+// The truth measures each foot from where it stands: a clip lifted 5 cm has no foot on the floor,
+// and the same contacts as before once each foot's floor is lifted with it.
+TEST(ContactsTest, TruthMeasuresEachFootFromWhereItStands) {
+  const BodyModel& model = DefaultModel();
+  const BodyShape shape = BodyShape::Mean(model);
+  const RetargetedClip clip =
+      RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, shape, 30);
+  std::vector<Pose> window(clip.poses.begin() + 10, clip.poses.begin() + 55);
+  SequenceRenderOptions render;
+  render.fps = 30;
+  render.foot_floor_m = {clip.feet.left.floor_m, clip.feet.right.floor_m};
+  // The walk's left foot stands higher than its right (measured 19.5 and 6.8 mm).
+  EXPECT_GT(clip.feet.left.floor_m, clip.feet.right.floor_m + 0.005);
+  const std::vector<std::map<std::string, bool>> truth = FloorFootContacts(model, shape, window, render);
+  for (Pose& pose : window) pose.root_translation_m.z() += 0.05;
+  SequenceRenderOptions flat = render;
+  flat.foot_floor_m = {0, 0};
+  int down = 0;
+  for (const auto& frame : FloorFootContacts(model, shape, window, flat)) down += frame.at("LeftFoot") + frame.at("RightFoot");
+  EXPECT_EQ(down, 0);
+  render.foot_floor_m = {clip.feet.left.floor_m + 0.05, clip.feet.right.floor_m + 0.05};
+  EXPECT_EQ(FloorFootContacts(model, shape, window, render), truth);
+  int truth_down = 0;
+  for (const auto& frame : truth) truth_down += frame.at("LeftFoot") + frame.at("RightFoot");
+  EXPECT_GT(truth_down, 45);  // a walk stands on some foot in every frame, on both in some
 }
 
 // Tracked motion jitters: its accelerations, differenced over one frame, swing by more than the
@@ -209,7 +238,7 @@ TEST(ContactsTest, NoisyMotionNeedsDifferencesOverSeveralFrames) {
                 "flight frames found %d and %d of %d\n",
                 clip, 100 * near.agreement, 100 * wide.agreement, near.flight_frames_found, wide.flight_frames_found,
                 wide.flight_frames);
-    // Measured 2026-12-15: walk 52.9 -> 75.0 %, hop 41.2 -> 79.2 % (this noise moves a foot by
+    // Measured 2026-12-16: walk 43.9 -> 74.3 %, hop 40.1 -> 77.9 % (this noise moves a foot by
     // about 3 cm; the tracker's fits are refined before their contacts are reported).
     EXPECT_GT(wide.agreement, near.agreement + 0.15) << clip;
     EXPECT_GE(wide.agreement, 0.7) << clip;
