@@ -102,27 +102,47 @@ std::vector<bool> PhysicsRefiner::ActiveAt(size_t index) const {
   return std::vector<bool>(estimator_.Candidates().size(), false);
 }
 
-void PhysicsRefiner::Finalise(size_t index, std::vector<RefinedFrame>* out) {
+void PhysicsRefiner::Finalise(size_t index, bool run_ends, std::vector<RefinedFrame>* out) {
   const Slot& slot = frames_[index];
   RefinedFrame refined{slot.frame, slot.estimate, std::nullopt};
+  const int reach = options_.contacts.difference_frames;
+  // The final frames before this one, this one, then the later estimates (up to 2·reach: what
+  // the first full span of a run needs).
   std::vector<Eigen::VectorXd> around(finals_.begin(), finals_.end());
   const int centre = static_cast<int>(around.size());
   around.push_back(slot.estimate);
-  const size_t reach = static_cast<size_t>(options_.contacts.difference_frames);
-  for (size_t k = index + 1; k < frames_.size() && k <= index + reach; ++k) around.push_back(frames_[k].estimate);
-  // The first and the last frame of a run have no frame on one side: no contacts.
-  if (centre > 0 && static_cast<int>(around.size()) > centre + 1) {
+  for (size_t k = index + 1; k < frames_.size() && k <= index + 2 * static_cast<size_t>(reach); ++k) {
+    around.push_back(frames_[k].estimate);
+  }
+  const int later = static_cast<int>(around.size()) - centre - 1;
+  const int full_span = 2 * reach + 1;
+  if (centre >= reach && later >= reach) {
+    // Differenced over the full span.
+    around.resize(static_cast<size_t>(centre + reach + 1));
+    refined.contacts = final_estimator_.UpdateWithin(around, centre);
+    last_full_span_contacts_ = refined.contacts;
+  } else if (centre < reach && static_cast<int>(around.size()) >= full_span) {
+    // Near a run's start: the first frame whose span fits, estimated ahead on a copy, on the
+    // later frames as they stand now (the estimator itself meets that frame in order).
+    ContactEstimator ahead = final_estimator_;
+    refined.contacts = ahead.UpdateWithin(std::vector<Eigen::VectorXd>(around.begin(), around.begin() + full_span), reach);
+  } else if (run_ends && later < reach && last_full_span_contacts_) {
+    // Near a run's end: the last frame whose span fit.
+    refined.contacts = last_full_span_contacts_;
+  } else if (centre > 0 && later > 0) {
+    // A run too short for a full span: over as many frames as there are.
     refined.contacts = final_estimator_.UpdateWithin(around, centre);
   }
   out->push_back(std::move(refined));
   finals_.push_back(slot.estimate);
-  if (finals_.size() > reach) finals_.pop_front();
+  if (finals_.size() > static_cast<size_t>(reach)) finals_.pop_front();
 }
 
 std::vector<RefinedFrame> PhysicsRefiner::Flush() {
   std::vector<RefinedFrame> out;
-  for (size_t k = static_cast<size_t>(num_fixed_); k < frames_.size(); ++k) Finalise(k, &out);
+  for (size_t k = static_cast<size_t>(num_fixed_); k < frames_.size(); ++k) Finalise(k, true, &out);
   frames_.clear();
+  last_full_span_contacts_.reset();
   num_fixed_ = 0;
   recent_fits_.clear();
   finals_.clear();
@@ -157,7 +177,7 @@ std::vector<RefinedFrame> PhysicsRefiner::Push(int frame, const Eigen::VectorXd&
   Solve();
   const int window = static_cast<int>(frames_.size()) - num_fixed_;
   if (window >= options_.refine.window_frames) {
-    Finalise(static_cast<size_t>(num_fixed_), &out);
+    Finalise(static_cast<size_t>(num_fixed_), false, &out);
     ++num_fixed_;
     while (num_fixed_ > 2) {
       frames_.pop_front();

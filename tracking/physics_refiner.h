@@ -73,7 +73,12 @@ class PhysicsRefiner {
   void DecideContacts(int newest);
   void Solve();
   // frames_[index] leaves the window final: its contacts on the refined motion, then out.
-  void Finalise(size_t index, std::vector<RefinedFrame>* out);
+  // Contacts are differenced over difference_frames either side; within that of a run's ends
+  // (`run_ends`: the run ends with the frames now in the window) a frame takes the contacts of
+  // the nearest frame whose span fits (when the window reaches it), whose span covers it:
+  // differenced over fewer frames, tracked motion calls flights in mid-stance
+  // (ContactOptions::difference_frames).
+  void Finalise(size_t index, bool run_ends, std::vector<RefinedFrame>* out);
 
   const ArticulatedBody& body_;
   PhysicsOptions options_;
@@ -88,6 +93,7 @@ class PhysicsRefiner {
   std::deque<Eigen::VectorXd> recent_fits_;    // up to 2·difference_frames + 1, the newest last
   ContactEstimator final_estimator_;           // on the refined motion
   std::deque<Eigen::VectorXd> finals_;         // the last difference_frames final frames
+  std::optional<ContactFrame> last_full_span_contacts_;  // of the run's latest frame with a full span
 };
 
 }  // namespace mocap

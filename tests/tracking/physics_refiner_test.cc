@@ -67,11 +67,13 @@ TEST(PhysicsRefinerTest, SmoothsANoisyWalkWithoutLeavingIt) {
   std::vector<Eigen::VectorXd> refined;
   std::vector<int> order;
   int with_contacts = 0;
+  std::vector<std::vector<bool>> active;
   const auto keep = [&](const std::vector<RefinedFrame>& frames) {
     for (const RefinedFrame& frame : frames) {
       order.push_back(frame.frame);
       refined.push_back(frame.parameters);
       with_contacts += frame.contacts.has_value();
+      active.push_back(frame.contacts ? frame.contacts->active : std::vector<bool>{});
     }
   };
   for (size_t t = 0; t < noisy.size(); ++t) {
@@ -90,14 +92,22 @@ TEST(PhysicsRefinerTest, SmoothsANoisyWalkWithoutLeavingIt) {
   keep(refiner.Flush());
   ASSERT_EQ(order.size(), noisy.size());
   for (size_t t = 0; t < order.size(); ++t) EXPECT_EQ(order[t], static_cast<int>(t));
-  EXPECT_EQ(with_contacts, static_cast<int>(noisy.size()) - 2);  // all but the run's first and last
+  // All but the run's first (a window of 6 does not reach the first full span, 7 frames, from
+  // it). Within 3 frames of the end, the contacts are those of the last frame whose span fits
+  // (frame 16 for frames 17 to 19); near the start, frames 1 and 2 take frame 3's as estimated
+  // when they leave (frames 4-6 still in the window).
+  EXPECT_EQ(with_contacts, static_cast<int>(noisy.size()) - 1);
+  const int last = static_cast<int>(noisy.size()) - 1, reach = options.contacts.difference_frames;
+  ASSERT_EQ(reach, 3);
+  for (int t = last - reach + 1; t <= last; ++t) EXPECT_EQ(active[t], active[last - reach]) << t;
 
   const TrajectoryScore before = Score(noisy, truth), after = Score(refined, truth), exact = Score(truth, truth);
   std::printf("noisy walk: joints %.1f mm off, jitter %.0f m/s3; refined: %.1f mm, %.0f m/s3; truth's jitter %.0f m/s3\n",
               before.joint_error_mm, before.jitter_m_s3, after.joint_error_mm, after.jitter_m_s3, exact.jitter_m_s3);
-  // Measured 2026-12-15 with the shipped settings (window 6, torque smoothness 10, the Cauchy
-  // loss 0.8 per row group, 2 iterations): jitter over the truth's 3147 -> 551 m/s3, joints
-  // 28.4 -> 20.0 mm off (one loss on each frame's rows: 736 m/s3, 20.4 mm; window 5, no torque
+  // Measured 2026-12-16 with the shipped settings (window 6, joint sigma 3 cm, torque
+  // smoothness 10, the Cauchy loss 0.8 per row group, 2 iterations), feet stood flat by the
+  // retargeting: jitter over the truth's 3156 -> 736 m/s3, joints 28.4 -> 19.4 mm off (joint
+  // sigma 4 cm: 552 m/s3, 19.5 mm; 2026-12-15, before the feet: 3147 -> 551 m/s3, 20.0 mm; one loss on each frame's rows: 736 m/s3, 20.4 mm; window 5, no torque
   // smoothness, 3 iterations: 638 m/s3, 23.0 mm).
   EXPECT_LT(after.jitter_m_s3 - exact.jitter_m_s3, 0.6 * (before.jitter_m_s3 - exact.jitter_m_s3));
   EXPECT_LT(after.joint_error_mm, before.joint_error_mm + 2.0);

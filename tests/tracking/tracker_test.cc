@@ -203,7 +203,8 @@ TEST(TrackerTest, TracksWithThePhysicsRefinement) {
     with_contacts += json.contains("contacts") && json.contains("dynamics");
   }
   EXPECT_EQ(refined, 8);
-  EXPECT_EQ(with_contacts, 6);  // not the first and last frame of the run
+  // Not the run's first frame: a window of 6 does not reach a full span of 7 from it.
+  EXPECT_EQ(with_contacts, 7);
   std::ifstream file(job.out / "summary.json");
   const nlohmann::json summary = nlohmann::json::parse(file);
   EXPECT_NE(summary.at("physics").at("mode").get<std::string>().find("windowed refinement"), std::string::npos);
