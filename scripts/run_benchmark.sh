@@ -12,7 +12,8 @@ mocap=build/app/mocap
 printf "%-26s %7s %9s %9s %10s %9s %7s %9s\n" sequence frames MPJPE PA-MPJPE bone_len skate ok solve_ms
 for sequence in "$dir"/*/; do
   sequence=${sequence%/}
-  case "$sequence" in *_track) continue ;; esac
+  # Only sequences (scripts/physics_benchmark.sh leaves its tracks beside them).
+  [ -f "$sequence/sequence.json" ] || continue
   name=$(basename "$sequence")
   track="${sequence}_track"
   rm -rf "$track"
