@@ -195,9 +195,7 @@ std::vector<std::map<std::string, bool>> FloorFootContacts(const BodyModel& mode
     SetPose(model, poses[f], &state);
     joints[f] = JointPositions(model, shape, poses[f]);
     for (int side = 0; side < 2; ++side) {
-      double low = std::numeric_limits<double>::infinity();
-      for (int v : feet[side]) low = std::min(low, state.posed_vertices(2, v));
-      lowest[f][side] = low;
+      lowest[f][side] = LowestHeight(state.posed_vertices, feet[side]);
     }
   }
   // Contacts: low and slow. The horizontal speed of a foot is the slower of its ankle and ball.

@@ -245,7 +245,7 @@ StanceFootCorrection FlattenStanceFeet(const RetargetSkeleton& target, Retargete
   };
   std::vector<Eigen::Quaterniond> corrections(num_bones, Eigen::Quaterniond::Identity());
   std::vector<bool> in_foot(num_bones, false);
-  for (const std::string side : {"Left", "Right"}) {
+  for (const auto& [side, report] : {std::pair{std::string("Left"), &result.left}, std::pair{std::string("Right"), &result.right}}) {
     const auto name_of = [&](int bone) -> const std::string& { return target.bone_names[bone]; };
     int foot = -1, ball = -1;
     for (int bone = 0; bone < num_bones; ++bone) {
@@ -264,8 +264,7 @@ StanceFootCorrection FlattenStanceFeet(const RetargetSkeleton& target, Retargete
       if (speed(foot, frame) > options.speed_m_s || (ball >= 0 && speed(ball, frame) > options.speed_m_s)) continue;
       stance.push_back(frame);
     }
-    StanceFootCorrection::Foot& report = side == std::string("Left") ? result.left : result.right;
-    report.stance_frames = stance;
+    report->stance_frames = stance;
     if (static_cast<int>(stance.size()) < options.min_stance_frames) continue;
     for (int bone = 0; bone < num_bones; ++bone) {
       if (!descends_from(bone, foot)) continue;
@@ -277,7 +276,7 @@ StanceFootCorrection FlattenStanceFeet(const RetargetSkeleton& target, Retargete
       for (int frame : stance) up_in_rest += motion->bone_rotations[frame][bone].conjugate() * Eigen::Vector3d::UnitZ();
       if (up_in_rest.norm() < 1e-9) continue;
       corrections[bone] = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), up_in_rest.normalized());
-      if (bone == foot) report.tilt_rad = corrections[bone].angularDistance(Eigen::Quaterniond::Identity());
+      if (bone == foot) report->tilt_rad = corrections[bone].angularDistance(Eigen::Quaterniond::Identity());
     }
   }
   for (int frame = 0; frame < num_frames; ++frame) {
@@ -302,9 +301,7 @@ double GroundRetargetedMotion(const BodyModel& model, const BodyShape& shape, Re
   std::vector<double> lowest(motion->NumFrames());
   for (int frame = 0; frame < motion->NumFrames(); ++frame) {
     SetPose(model, RetargetedPose(model, *motion, frame), &state);
-    double height = std::numeric_limits<double>::infinity();
-    for (int v : sole_vertices) height = std::min(height, static_cast<double>(state.posed_vertices(2, v)));
-    lowest[frame] = height;
+    lowest[frame] = LowestHeight(state.posed_vertices, sole_vertices);
   }
   std::sort(lowest.begin(), lowest.end());
   const double level = lowest[static_cast<size_t>(0.25 * (lowest.size() - 1))];
@@ -324,19 +321,16 @@ RetargetedClip RetargetClipFile(const std::string& path, const BodyModel& model,
   result.lowered_m = GroundRetargetedMotion(model, shape, &motion);
   BodyState<float> state(model);
   SetShape(model, shape, &state);
-  for (const std::string side : {"Left", "Right"}) {
-    StanceFootCorrection::Foot& foot = side == std::string("Left") ? result.feet.left : result.feet.right;
+  for (const auto& [side, foot] : {std::pair{"Left", &result.feet.left}, std::pair{"Right", &result.feet.right}}) {
     const std::vector<int> vertices = FootVertices(model, side);
     std::vector<double> heights;
-    for (int frame : foot.stance_frames) {
+    for (int frame : foot->stance_frames) {
       SetPose(model, RetargetedPose(model, motion, frame), &state);
-      double lowest = std::numeric_limits<double>::infinity();
-      for (int v : vertices) lowest = std::min(lowest, static_cast<double>(state.posed_vertices(2, v)));
-      heights.push_back(lowest);
+      heights.push_back(LowestHeight(state.posed_vertices, vertices));
     }
     if (heights.empty() || vertices.empty()) continue;
     std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
-    foot.floor_m = heights[heights.size() / 2];
+    foot->floor_m = heights[heights.size() / 2];
   }
   result.root_scale = motion.root_scale;
   for (int frame = 0; frame < motion.NumFrames(); ++frame) result.poses.push_back(RetargetedPose(model, motion, frame));

@@ -11,6 +11,8 @@
 // project's Z-up world (x, y, z) = (x_src, −z_src, y_src).
 #pragma once
 
+#include <algorithm>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -74,6 +76,15 @@ Pose RetargetedPose(const BodyModel& model, const RetargetedMotion& motion, int 
 // Vertices whose main bone is a foot or toe bone (names containing "Foot" or "Toe") whose name
 // starts with `side` ("Left", "Right", or "" for both).
 std::vector<int> FootVertices(const BodyModel& model, const std::string& side);
+
+// The lowest world height (z) among `vertices` of posed vertices as BodyState holds them (4 x n);
+// infinity when `vertices` is empty.
+template <typename Scalar>
+double LowestHeight(const Eigen::Matrix<Scalar, 4, Eigen::Dynamic>& posed_vertices, const std::vector<int>& vertices) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (int v : vertices) lowest = std::min(lowest, static_cast<double>(posed_vertices(2, v)));
+  return lowest;
+}
 
 // Where a foot stands still in a clip (FlattenStanceFeet).
 struct StanceOptions {
