@@ -88,4 +88,17 @@ std::vector<int> KinematicTree::BonesWithin(int bone, int max_distance) const {
   return bones;
 }
 
+std::vector<int> KinematicTree::Subtree(int bone) const {
+  std::vector<int> bones;
+  for (int other = 0; other < NumBones(); ++other) {
+    for (int ancestor = other; ancestor >= 0; ancestor = Parent(ancestor)) {
+      if (ancestor == bone) {
+        bones.push_back(other);
+        break;
+      }
+    }
+  }
+  return bones;
+}
+
 }  // namespace mocap

@@ -37,6 +37,9 @@ class KinematicTree {
   // Bones within `max_distance` edges of `bone`, itself included, in increasing index order.
   std::vector<int> BonesWithin(int bone, int max_distance) const;
 
+  // `bone` and every bone below it, in increasing index order.
+  std::vector<int> Subtree(int bone) const;
+
  private:
   std::vector<std::string> names_;
   std::vector<int> parents_;

@@ -59,16 +59,7 @@ std::vector<ParameterGroup> ParameterGroups(const BodyModel& model) {
   int first = 6;
   for (int bone = 0; bone < model.NumBones(); ++bone) {
     if (bone == tree.Root()) continue;
-    std::vector<int> moved;
-    for (int other = 0; other < model.NumBones(); ++other) {
-      for (int ancestor = other; ancestor >= 0; ancestor = tree.Parent(ancestor)) {
-        if (ancestor == bone) {
-          moved.push_back(other);
-          break;
-        }
-      }
-    }
-    groups.push_back({first, 3, moved});
+    groups.push_back({first, 3, tree.Subtree(bone)});
     first += 3;
   }
   return groups;

@@ -113,9 +113,7 @@ std::vector<ContactCandidate> ContactCandidates(const BodyModel& model, const Bo
     if (hands && hand) {
       // Every vertex whose main bone is the hand or one of its descendants.
       std::vector<bool> in_hand(model.NumBones(), false);
-      for (int bone : model.Tree().TopologicalOrder()) {
-        in_hand[bone] = bone == *hand || (model.Tree().Parent(bone) >= 0 && in_hand[model.Tree().Parent(bone)]);
-      }
+      for (int bone : model.Tree().Subtree(*hand)) in_hand[bone] = true;
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       int count = 0;
       for (int v = 0; v < model.NumVertices(); ++v) {

@@ -40,6 +40,14 @@ TEST(KinematicTreeTest, BreadthFirstDistances) {
   EXPECT_EQ(tree.BonesWithin(0, 3).size(), 8u);  // all but head and forearm (4 edges away)
 }
 
+TEST(KinematicTreeTest, SubtreeIsTheBoneAndEverythingBelowIt) {
+  const KinematicTree tree = MakeTree();
+  EXPECT_EQ(tree.Subtree(2), (std::vector<int>{2, 3, 4, 5, 6}));
+  EXPECT_EQ(tree.Subtree(6), (std::vector<int>{6}));
+  EXPECT_EQ(tree.Subtree(7), (std::vector<int>{7, 8, 9}));
+  EXPECT_EQ(tree.Subtree(0).size(), 10u);
+}
+
 TEST(KinematicTreeTest, RejectsMalformedTrees) {
   EXPECT_THROW(KinematicTree({}, {}), std::invalid_argument);
   EXPECT_THROW(KinematicTree({"a", "b"}, {-1, -1}), std::invalid_argument);  // two roots
