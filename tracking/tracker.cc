@@ -19,6 +19,7 @@
 #include "core/rotation.h"
 #include "model/body_state.h"
 #include "model/pose_io.h"
+#include "model/skinning.h"
 #include "tracking/body_fitter.h"
 
 namespace mocap {
@@ -121,23 +122,7 @@ std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const Silhouett
   Pose rest = Pose::Rest(model_);
   rest.root_translation_m = centre;
   rest.root_rotation_rad = QuaternionToAxisAngle(upright);
-  std::vector<Pose> starts = {rest, rest};
-  for (const char* arm : {"LeftArm", "RightArm"}) {
-    const std::optional<int> bone = model_.Tree().Find(arm);
-    const std::optional<int> hand = model_.Tree().Find(std::string(arm).substr(0, std::string(arm).size() - 3) + "Hand");
-    if (!bone || !hand) continue;
-    // Of the two turns about the bone's forward axis, the one that brings the hand lower.
-    double lowest = std::numeric_limits<double>::infinity();
-    for (double angle : {-1.2, 1.2}) {
-      Pose trial = starts[1];
-      trial.bone_rotations_rad.col(*bone) = Eigen::Vector3d(0, 0, angle);
-      const double height = JointPositions(model_, shape_, trial).col(*hand).dot(world_up_);
-      if (height < lowest) {
-        lowest = height;
-        starts[1].bone_rotations_rad.col(*bone) = trial.bone_rotations_rad.col(*bone);
-      }
-    }
-  }
+  const std::vector<Pose> starts = {rest, LowerArms(model_, shape_, rest, world_up_, {"Left", "Right"})};
   std::vector<PoseFitResult> fits;
   *iterations = 0;
   for (int h = 0; h < options_.heading_candidates; ++h) {
@@ -158,7 +143,26 @@ std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const Silhouett
       break;
     }
   }
+  for (PoseFitResult& fit : kept) {
+    const int before = fit.iterations;
+    TryArmsLowered(views, nullptr, options_.init_iterations, {}, &fit);
+    *iterations += fit.iterations - before;
+  }
   return kept;
+}
+
+void Tracker::TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior,
+                             int max_iterations, const ExtraResiduals& extra, PoseFitResult* fit) const {
+  int iterations = fit->iterations;
+  for (const std::string side : {"Left", "Right"}) {
+    const Eigen::VectorXd start = rig_.FromPose(LowerArms(model_, shape_, rig_.ToPose(fit->parameters), world_up_, {side}));
+    const PoseFitResult trial =
+        fitter_->Fit(views, start, prior != nullptr ? *prior : start, prior != nullptr ? 1.0 : 0.0, max_iterations, extra);
+    iterations += trial.iterations;
+    spdlog::debug("{} arm lowered: cost {:.1f} against {:.1f}", side, trial.cost, fit->cost);
+    if (trial.cost < fit->cost) *fit = trial;
+  }
+  fit->iterations = iterations;
 }
 
 Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
@@ -195,6 +199,33 @@ Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& 
   const PoseFitResult fit = fitter_->Fit(views, fits[best], fits[best], 0.0, options_.max_iterations);
   *iterations += fit.iterations;
   return fit.parameters;
+}
+
+Pose LowerArms(const BodyModel& model, const BodyShape& shape, Pose pose, const Eigen::Vector3d& up,
+               const std::vector<std::string>& arms, double abduction_rad) {
+  const KinematicTree& tree = model.Tree();
+  std::vector<RigidTransformd> model_from_bone_rest(model.NumBones()), world_from_bone(model.NumBones());
+  RestSkeleton(model, shape.bone_lengths_m.data(), model_from_bone_rest.data());
+  for (const std::string& side : arms) {
+    const std::optional<int> bone = tree.Find(side + "Arm");
+    const std::optional<int> hand = tree.Find(side + "Hand");
+    if (!bone || !hand) continue;
+    for (int below : tree.Subtree(*bone)) pose.bone_rotations_rad.col(below).setZero();
+    ForwardKinematics(model, model_from_bone_rest.data(), pose.root_translation_m.data(), pose.root_rotation_rad.data(),
+                      pose.bone_rotations_rad.data(), world_from_bone.data());
+    const Eigen::Vector3d shoulder = world_from_bone[*bone].translation;
+    const Eigen::Vector3d reach = (world_from_bone[*hand].translation - shoulder).normalized();
+    // Outwards: from the body's middle (the root) to the shoulder, across `up`.
+    Eigen::Vector3d outwards = shoulder - world_from_bone[tree.Root()].translation;
+    outwards -= outwards.dot(up) * up;
+    if (outwards.norm() < 1e-9) continue;
+    const Eigen::Vector3d target = -std::cos(abduction_rad) * up + std::sin(abduction_rad) * outwards.normalized();
+    // The world turn of the arm about the shoulder, in the arm's rest frame.
+    const Eigen::Quaterniond world_turn = Eigen::Quaterniond::FromTwoVectors(reach, target);
+    const Eigen::Quaterniond& world_from_arm = world_from_bone[*bone].rotation;
+    pose.bone_rotations_rad.col(*bone) = QuaternionToAxisAngle(world_from_arm.inverse() * world_turn * world_from_arm);
+  }
+  return pose;
 }
 
 Eigen::VectorXd PredictPose(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous, double damping,
@@ -311,7 +342,10 @@ void Tracker::ExtendWindow(int frame, std::vector<SilhouetteView> views) {
   for (Hypothesis& hypothesis : hypotheses_) {
     const size_t n = hypothesis.parameters.size();
     const Eigen::VectorXd prediction = Predict(hypothesis.parameters[n - 1], n >= 2 ? &hypothesis.parameters[n - 2] : nullptr);
-    const PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations);
+    PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations);
+    if (options_.arm_check_frames > 0 && held_.size() % options_.arm_check_frames == 0) {
+      TryArmsLowered(usable, &prediction, options_.max_iterations, {}, &fit);
+    }
     hypothesis.parameters.push_back(fit.parameters);
     hypothesis.costs.push_back(fit.cost);
     hypothesis.iterations.push_back(fit.iterations);
@@ -394,7 +428,11 @@ std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> 
     if (physics_) {
       physics_terms = [this](ceres::Problem* problem, double* parameters) { physics_->AddResiduals(problem, parameters); };
     }
-    const PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations, physics_terms);
+    PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations, physics_terms);
+    if (options_.arm_check_frames > 0 && ++frames_since_arm_check_ >= options_.arm_check_frames) {
+      frames_since_arm_check_ = 0;
+      TryArmsLowered(usable, &prediction, options_.max_iterations, physics_terms, &fit);
+    }
     final_frames.push_back(Finalise(frame, views, fit.parameters, fit.cost, fit.iterations, MillisecondsSince(start), false));
     return final_frames;
   }

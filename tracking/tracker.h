@@ -57,6 +57,15 @@ struct TrackedFrame {
   Eigen::VectorXd joint_torques;
 };
 
+// `pose` with each arm listed in `arms` ("Left", "Right") lowered to the side and straightened:
+// forearm and hand as at rest, the arm turned so the line from shoulder to wrist points down
+// (`up` is the world's), tilted `abduction_rad` outwards so it stays clear of the body (in
+// silhouettes an arm against the torso is lost in it). The turn is computed, not assumed: the
+// model may rest in a T- or an A-pose, and a fixed turn from an A-pose crosses the arm in front
+// of the body.
+Pose LowerArms(const BodyModel& model, const BodyShape& shape, Pose pose, const Eigen::Vector3d& up,
+               const std::vector<std::string>& arms, double abduction_rad = 0.25);
+
 // The damped constant-velocity prediction of a pose: `previous` plus `damping` times the
 // velocity from `before_previous` (null: no motion), taken `last_step` frames before it, over
 // `steps` frames (more than one when frames were dropped).
@@ -123,6 +132,12 @@ class Tracker {
   // The best fit of the first frame and, when there is one, the best fit facing at least 90°
   // away from it.
   std::vector<PoseFitResult> Initialise(const std::vector<const SilhouetteView*>& views, int* iterations) const;
+  // Refits `fit` with each arm in turn lowered to the side and straightened (LowerArms), keeping
+  // what costs less: a silhouette hardly tells an arm hanging at the side from one raised or
+  // crossed in front of the body, and a fit that reached the second stays there. The refits use
+  // the fit's prior (null: none) and extra residuals; fit->iterations counts theirs too.
+  void TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior, int max_iterations,
+                      const ExtraResiduals& extra, PoseFitResult* fit) const;
   // The views of a frame the fit uses: not empty, not left out.
   std::vector<const SilhouetteView*> Usable(const std::vector<SilhouetteView>& views, std::vector<int>* indices = nullptr) const;
   // Leave-one-out over the usable views from `parameters`: of the views whose silhouettes
@@ -161,7 +176,8 @@ class Tracker {
   std::unique_ptr<PoseFitter> fitter_;
   Mesh mesh_;
   std::optional<Eigen::VectorXd> previous_, before_previous_;
-  int previous_frame_ = 0, before_previous_frame_ = 0;  // their frame numbers (live runs skip dropped frames)
+  int previous_frame_ = 0, before_previous_frame_ = 0;
+  int frames_since_arm_check_ = 0;  // their frame numbers (live runs skip dropped frames)
   std::vector<HeldFrame> held_;
   std::vector<Hypothesis> hypotheses_;
   std::optional<PhysicsOptions> physics_options_;

@@ -23,6 +23,7 @@ bool TrackerOptions::Check() const {
   require(velocity_damping >= 0 && velocity_damping <= 1, "velocity_damping must be in [0, 1]");
   require(max_iterations >= 1 && correspondence_rounds >= 1, "iterations and rounds must be at least 1");
   require(heading_candidates >= 1 && init_iterations >= 1, "heading_candidates and init_iterations must be at least 1");
+  require(arm_check_frames >= 0, "arm_check_frames must not be negative");
   require(lost_iou >= 0 && lost_iou < 1, "lost_iou must be in [0, 1)");
   require(camera_check_ratio >= 0 && camera_check_ratio < 1, "camera_check_ratio must be in [0, 1)");
   require(scale_range >= 0 && scale_range < 0.5, "scale_range must be in [0, 0.5)");
@@ -63,6 +64,7 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("body_length_prior_weight", &options.body_length_prior_weight);
   reader.Read("body_shape_prior_weight", &options.body_shape_prior_weight);
   reader.Read("body_chain_prior_weight", &options.body_chain_prior_weight);
+  reader.Read("arm_check_frames", &options.arm_check_frames);
   reader.Read("lost_iou", &options.lost_iou);
   reader.Read("camera_check_ratio", &options.camera_check_ratio);
   reader.Read("threads", &options.threads);

@@ -60,6 +60,10 @@ struct TrackerOptions {
   // And neighbouring bones change length together: weight per unit difference of their
   // relative changes (body_fitter.h).
   double body_chain_prior_weight = 30.0;
+  // Every this many tracked frames, each arm is also refitted from hanging at the side, and kept
+  // there when that costs less (Tracker::TryArmsLowered; the first frame found always is).
+  // 0: only on the first frame.
+  int arm_check_frames = 5;
   // A frame whose mean silhouette IoU falls below this is reported lost; the next frame is
   // initialised afresh.
   double lost_iou = 0.45;

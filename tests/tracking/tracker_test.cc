@@ -13,6 +13,7 @@
 #include "capture/sequence.h"
 #include "capture/sequence_render.h"
 #include "model/model_io.h"
+#include "model/pose_io.h"
 #include "model/retarget.h"
 #include "tracking/evaluation.h"
 #include "tracking/physics_options.h"
@@ -38,6 +39,44 @@ TEST(TrackerTest, PredictionSpansDroppedFrames) {
   EXPECT_TRUE(PredictPose(previous, &before, 0.7, 1, 1).isApprox(Eigen::Vector2d(2.7, -0.3)));
   EXPECT_TRUE(PredictPose(previous, &before, 0.7, 3, 1).isApprox(Eigen::Vector2d(4.1, 1.1)));  // two frames dropped
   EXPECT_TRUE(PredictPose(previous, &before, 0.7, 1, 2).isApprox(Eigen::Vector2d(2.35, -0.65)));  // a gap before
+}
+
+// The initial search's arms-down start: each hand hangs below its shoulder, on its own side of
+// the body and clear of it. (A fixed ±1.2 rad turn from the shipped model's rest pose crossed
+// the arms in front of the body, and the tracker kept the crossed arms: 107 mm MPJPE on the
+// benchmark's hop against 39 mm, scripts/run_benchmark.sh 2026-12-16.)
+TEST(TrackerTest, LoweredArmsHangAtTheSides) {
+  const BodyModel& model = DefaultModel();
+  const BodyShape shape = BodyShape::Mean(model);
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();  // the model's own up
+  Pose rest = Pose::Rest(model);
+  // Start from bent arms too: the forearm and hand are straightened.
+  for (const char* bone : {"LeftForeArm", "RightForeArm"}) rest.bone_rotations_rad.col(*model.Tree().Find(bone)) << 1.2, 0, 0;
+  const Eigen::Matrix3Xd at_rest = JointPositions(model, shape, rest);
+  const Pose lowered_pose = LowerArms(model, shape, rest, up, {"Left", "Right"});
+  const Eigen::Matrix3Xd lowered = JointPositions(model, shape, lowered_pose);
+  const int hips = model.Tree().Root();
+  const int left_arm = *model.Tree().Find("LeftArm"), right_arm = *model.Tree().Find("RightArm");
+  const Eigen::Vector3d lateral = (at_rest.col(left_arm) - at_rest.col(right_arm)).normalized();
+  for (const std::string side : {"Left", "Right"}) {
+    const int arm = *model.Tree().Find(side + "Arm"), hand = *model.Tree().Find(side + "Hand");
+    const double reach = (lowered.col(hand) - lowered.col(arm)).norm();
+    const double sign = side == "Left" ? 1 : -1;
+    const double shoulder_out = sign * (lowered.col(arm) - lowered.col(hips)).dot(lateral);
+    const double hand_out = sign * (lowered.col(hand) - lowered.col(hips)).dot(lateral);
+    const double drop = (lowered.col(arm) - lowered.col(hand)).dot(up);
+    EXPECT_GT(drop, std::cos(0.3) * reach) << side;             // hanging, 0.25 rad out
+    EXPECT_GT(hand_out - shoulder_out, 0.15 * reach) << side;   // outside the shoulder, not across the body
+    EXPECT_LT(hand_out - shoulder_out, 0.35 * reach) << side;   // but not held out
+  }
+  // Straightened.
+  for (const char* bone : {"LeftForeArm", "RightForeArm", "LeftHand", "RightHand"}) {
+    EXPECT_TRUE(lowered_pose.bone_rotations_rad.col(*model.Tree().Find(bone)).isZero()) << bone;
+  }
+  // The other arm is left as it was.
+  const Eigen::Matrix3Xd left_only = JointPositions(model, shape, LowerArms(model, shape, rest, up, {"Left"}));
+  const int right_hand = *model.Tree().Find("RightHand");
+  EXPECT_LT((left_only.col(right_hand) - at_rest.col(right_hand)).norm(), 1e-9);
 }
 
 TEST(PoseFitterTest, PointJacobianMatchesFiniteDifferences) {
