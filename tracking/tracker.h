@@ -176,8 +176,8 @@ class Tracker {
   std::unique_ptr<PoseFitter> fitter_;
   Mesh mesh_;
   std::optional<Eigen::VectorXd> previous_, before_previous_;
-  int previous_frame_ = 0, before_previous_frame_ = 0;
-  int frames_since_arm_check_ = 0;  // their frame numbers (live runs skip dropped frames)
+  int previous_frame_ = 0, before_previous_frame_ = 0;  // their frame numbers (live runs skip dropped frames)
+  int frames_since_arm_check_ = 0;                        // tracked frames since the last arm check
   std::vector<HeldFrame> held_;
   std::vector<Hypothesis> hypotheses_;
   std::optional<PhysicsOptions> physics_options_;
