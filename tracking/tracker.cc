@@ -34,6 +34,8 @@ Eigen::Vector3d Facing(const BodyModel& model, const Eigen::VectorXd& parameters
   return across.norm() > 1e-9 ? Eigen::Vector3d(across.normalized()) : Eigen::Vector3d::Zero();
 }
 
+bool Cheaper(const PoseFitResult& a, const PoseFitResult& b) { return a.cost < b.cost; }
+
 }  // namespace
 
 Tracker::Tracker(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options,
@@ -122,7 +124,11 @@ std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const Silhouett
   Pose rest = Pose::Rest(model_);
   rest.root_translation_m = centre;
   rest.root_rotation_rad = QuaternionToAxisAngle(upright);
-  const std::vector<Pose> starts = {rest, LowerArms(model_, shape_, rest, world_up_, {"Left", "Right"})};
+  const Pose lowered = LowerArms(model_, shape_, rest, world_up_, {"Left", "Right"});
+  std::vector<Pose> starts = {rest, lowered};
+  if (options_.init_stride_rad > 0) {
+    for (const std::string forward : {"Left", "Right"}) starts.push_back(Stride(model_, lowered, forward, options_.init_stride_rad));
+  }
   std::vector<PoseFitResult> fits;
   *iterations = 0;
   for (int h = 0; h < options_.heading_candidates; ++h) {
@@ -134,19 +140,45 @@ std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const Silhouett
       *iterations += fits.back().iterations;
     }
   }
-  std::sort(fits.begin(), fits.end(), [](const PoseFitResult& a, const PoseFitResult& b) { return a.cost < b.cost; });
-  std::vector<PoseFitResult> kept = {fits.front()};
-  const Eigen::Vector3d facing = Facing(model_, fits.front().parameters, world_up_);
-  for (const PoseFitResult& fit : fits) {
+  std::sort(fits.begin(), fits.end(), Cheaper);
+  // The few best refitted with each arm lowered before they are ranked again: from a standing
+  // start the right heading is often not the cheapest yet (a walking stride takes longer to
+  // reach than legs split sideways with the body turned across the walk).
+  std::vector<char> refitted(fits.size(), 0);
+  const auto refit = [&](size_t k) {
+    if (refitted[k]) return;
+    const int before = fits[k].iterations;
+    TryArmsLowered(views, nullptr, options_.init_iterations, {}, &fits[k]);
+    *iterations += fits[k].iterations - before;
+    refitted[k] = 1;
+  };
+  const size_t contenders = std::min(fits.size(), static_cast<size_t>(options_.init_contenders));
+  for (size_t k = 0; k < contenders; ++k) refit(k);
+  std::vector<PoseFitResult> kept(fits.begin(), fits.begin() + static_cast<std::ptrdiff_t>(contenders));
+  std::sort(kept.begin(), kept.end(), Cheaper);
+  const Eigen::Vector3d facing = Facing(model_, kept.front().parameters, world_up_);
+  const auto faces_away = [&](const PoseFitResult& fit) { return Facing(model_, fit.parameters, world_up_).dot(facing) < 0; };
+  if (std::none_of(kept.begin(), kept.end(), faces_away)) {
+    for (size_t k = contenders; k < fits.size(); ++k) {
+      if (faces_away(fits[k])) {
+        refit(k);
+        kept.push_back(fits[k]);
+        break;
+      }
+    }
+  }
+  return kept;
+}
+
+std::vector<PoseFitResult> Tracker::TwoHeadings(std::vector<PoseFitResult> contenders) const {
+  std::stable_sort(contenders.begin(), contenders.end(), Cheaper);
+  std::vector<PoseFitResult> kept = {contenders.front()};
+  const Eigen::Vector3d facing = Facing(model_, kept.front().parameters, world_up_);
+  for (const PoseFitResult& fit : contenders) {
     if (Facing(model_, fit.parameters, world_up_).dot(facing) < 0) {
       kept.push_back(fit);
       break;
     }
-  }
-  for (PoseFitResult& fit : kept) {
-    const int before = fit.iterations;
-    TryArmsLowered(views, nullptr, options_.init_iterations, {}, &fit);
-    *iterations += fit.iterations - before;
   }
   return kept;
 }
@@ -224,6 +256,17 @@ Pose LowerArms(const BodyModel& model, const BodyShape& shape, Pose pose, const 
     const Eigen::Quaterniond world_turn = Eigen::Quaterniond::FromTwoVectors(reach, target);
     const Eigen::Quaterniond& world_from_arm = world_from_bone[*bone].rotation;
     pose.bone_rotations_rad.col(*bone) = QuaternionToAxisAngle(world_from_arm.inverse() * world_turn * world_from_arm);
+  }
+  return pose;
+}
+
+Pose Stride(const BodyModel& model, Pose pose, const std::string& forward, double angle_rad) {
+  if (angle_rad == 0) return pose;
+  const KinematicTree& tree = model.Tree();
+  for (const std::string side : {"Left", "Right"}) {
+    const std::optional<int> thigh = tree.Find(side + "UpLeg");
+    if (!thigh) continue;
+    pose.bone_rotations_rad.col(*thigh) = Eigen::Vector3d(side == forward ? angle_rad : -angle_rad, 0, 0);
   }
   return pose;
 }
@@ -317,12 +360,14 @@ void Tracker::StartWindow(int frame, std::vector<SilhouetteView> views) {
       }
       cameras_checked_ = true;
     }
-    // The other heading refitted with the measured body.
-    for (size_t k = 1; k < found.size(); ++k) {
-      found[k] = fitter_->Fit(usable, found[k].parameters, found[k].parameters, 0.0, options_.max_iterations);
-      iterations += found[k].iterations;
+    // The contenders refitted with the measured body and ranked again: a body of the wrong
+    // size favours the wrong pose.
+    for (PoseFitResult& fit : found) {
+      fit = fitter_->Fit(usable, fit.parameters, fit.parameters, 0.0, options_.max_iterations);
+      iterations += fit.iterations;
     }
   }
+  found = TwoHeadings(std::move(found));
   hypotheses_.clear();
   for (PoseFitResult& fit : found) {
     const PoseFitResult refined = fitter_->Fit(usable, fit.parameters, fit.parameters, 0.0, options_.max_iterations);
@@ -360,6 +405,11 @@ std::vector<TrackedFrame> Tracker::DecideWindow() {
   const auto start = std::chrono::steady_clock::now();
   const auto best = std::min_element(hypotheses_.begin(), hypotheses_.end(),
                                      [](const Hypothesis& a, const Hypothesis& b) { return a.total_cost < b.total_cost; });
+  for (const Hypothesis& hypothesis : hypotheses_) {
+    const Eigen::Vector3d facing = Facing(model_, hypothesis.parameters.front(), world_up_);
+    spdlog::debug("window of {} frames: hypothesis facing ({:.2f}, {:.2f}, {:.2f}) costs {:.1f}{}", held_.size(), facing.x(),
+                  facing.y(), facing.z(), hypothesis.total_cost, &hypothesis == &*best ? " (chosen)" : "");
+  }
   Hypothesis chosen = *best;
   if (!body_fitted_ && options_.body_frames > 0) {
     // Frames spread evenly over the window, the first and the last included.

@@ -1,9 +1,11 @@
 // The tracker over a sequence of multi-view silhouettes.
 //
 // Finding the person: on the first frame with silhouettes, the rays through every view's
-// silhouette centroid meet at the body; headings about the world's up axis are tried and the
-// two best that face apart are kept (a standing body looks nearly the same from the front and
-// the back). The bone lengths are first scaled as a whole to fit that frame.
+// silhouette centroid meet at the body; headings about the world's up axis are tried, each from
+// standing starts and from strides, and the best few fits are refitted with the arms lowered.
+// The bone lengths are scaled as a whole to fit that frame, the contenders refitted at that
+// size, and the two best that face apart are kept (a standing body looks nearly the same from
+// the front and the back).
 //
 // The initial window: both hypotheses are followed for `window_frames` frames and the one with
 // the lower summed cost wins; the body (per-bone lengths ℓ and shape β, body_fitter.h) is then
@@ -65,6 +67,12 @@ struct TrackedFrame {
 // of the body.
 Pose LowerArms(const BodyModel& model, const BodyShape& shape, Pose pose, const Eigen::Vector3d& up,
                const std::vector<std::string>& arms, double abduction_rad = 0.25);
+
+// `pose` with the thighs in a walking stride: the `forward` one ("Left" or "Right") swung
+// forward by `angle_rad` about its lateral axis, the other back by as much, the knees as they
+// were. A start for finding the person: a straight-legged start turns a wide stride seen from
+// the side into legs split sideways with the body turned across the walk.
+Pose Stride(const BodyModel& model, Pose pose, const std::string& forward, double angle_rad);
 
 // The damped constant-velocity prediction of a pose: `previous` plus `damping` times the
 // velocity from `before_previous` (null: no motion), taken `last_step` frames before it, over
@@ -129,9 +137,13 @@ class Tracker {
     double total_cost = 0;
   };
 
-  // The best fit of the first frame and, when there is one, the best fit facing at least 90°
-  // away from it.
+  // The contenders for the first frame's pose, cheapest first: the best init_contenders fits
+  // over headings and starts, each refitted with the arms lowered, and the best fit facing at
+  // least 90° away from the cheapest when none of them does.
   std::vector<PoseFitResult> Initialise(const std::vector<const SilhouetteView*>& views, int* iterations) const;
+  // Of `contenders`, the cheapest and, when there is one, the cheapest facing at least 90° away
+  // from it.
+  std::vector<PoseFitResult> TwoHeadings(std::vector<PoseFitResult> contenders) const;
   // Refits `fit` with each arm in turn lowered to the side and straightened (LowerArms), keeping
   // what costs less: a silhouette hardly tells an arm hanging at the side from one raised or
   // crossed in front of the body, and a fit that reached the second stays there. The refits use

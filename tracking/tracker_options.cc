@@ -23,6 +23,8 @@ bool TrackerOptions::Check() const {
   require(velocity_damping >= 0 && velocity_damping <= 1, "velocity_damping must be in [0, 1]");
   require(max_iterations >= 1 && correspondence_rounds >= 1, "iterations and rounds must be at least 1");
   require(heading_candidates >= 1 && init_iterations >= 1, "heading_candidates and init_iterations must be at least 1");
+  require(init_stride_rad >= 0 && init_stride_rad < 1.5, "init_stride_rad must be in [0, 1.5)");
+  require(init_contenders >= 1, "init_contenders must be at least 1");
   require(arm_check_frames >= 0, "arm_check_frames must not be negative");
   require(lost_iou >= 0 && lost_iou < 1, "lost_iou must be in [0, 1)");
   require(camera_check_ratio >= 0 && camera_check_ratio < 1, "camera_check_ratio must be in [0, 1)");
@@ -56,6 +58,8 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("correspondence_rounds", &options.correspondence_rounds);
   reader.Read("heading_candidates", &options.heading_candidates);
   reader.Read("init_iterations", &options.init_iterations);
+  reader.Read("init_stride_rad", &options.init_stride_rad);
+  reader.Read("init_contenders", &options.init_contenders);
   reader.Read("scale_range", &options.scale_range);
   reader.Read("scale_candidates", &options.scale_candidates);
   reader.Read("window_frames", &options.window_frames);

@@ -38,6 +38,12 @@ struct TrackerOptions {
   // Initialisation: headings tried about the world's up axis, and iterations per heading.
   int heading_candidates = 8;
   int init_iterations = 30;
+  // Each heading is also tried with the thighs in a stride (tracker.h, Stride), either one
+  // forward by this angle; 0 tries standing starts only.
+  double init_stride_rad = 0.35;
+  // The best this many of the initial fits are refitted with each arm lowered and ranked
+  // again before the two headings are kept (at least 1).
+  int init_contenders = 6;
   // Body size: on the first frame found, bone lengths are scaled uniformly (ℓ = s·ℓ̄, the
   // template following through the model's length basis) by the best of candidate scales in
   // [1 − scale_range, 1 + scale_range], refined by a parabola; 0 keeps the model's mean body.

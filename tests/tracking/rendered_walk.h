@@ -14,15 +14,18 @@
 namespace mocap::testing {
 
 // Renders frames [first, first + count) of 12_03_walk (30 fps) centred near the origin into
-// `folder` (calibration.toml, masks/, groundtruth/), at 270x480 per camera.
-inline void RenderRingWalk(const std::filesystem::path& folder, int first, int count) {
+// `folder` (calibration.toml, masks/, groundtruth/), at 270x480 per camera of a ring of
+// `cameras`, the mean body's bone lengths scaled by `length_scale`.
+inline void RenderRingWalk(const std::filesystem::path& folder, int first, int count, int cameras = 6,
+                           double length_scale = 1.0) {
   const BodyModel& model = DefaultModel();
-  const BodyShape shape = BodyShape::Mean(model);
+  BodyShape shape = BodyShape::Mean(model);
+  shape.bone_lengths_m *= length_scale;
   RetargetedClip clip = RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, shape, 30);
   std::vector<Pose> poses(clip.poses.begin() + first, clip.poses.begin() + first + count);
   CentreMotion(Eigen::Vector2d(0.3, -0.2), &poses);
   RingRigOptions ring;
-  ring.num_cameras = 6;
+  ring.num_cameras = cameras;
   ring.radius_m = 3.5;
   ring.width_px = 270;
   ring.height_px = 480;

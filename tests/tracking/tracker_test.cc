@@ -79,6 +79,50 @@ TEST(TrackerTest, LoweredArmsHangAtTheSides) {
   EXPECT_LT((left_only.col(right_hand) - at_rest.col(right_hand)).norm(), 1e-9);
 }
 
+// The stride start: the forward thigh swings forward (the foot ahead of the hips along the way
+// the body faces), the other back by as much; nothing else moves.
+TEST(TrackerTest, StrideSwingsOneThighForwardAndTheOtherBack) {
+  const BodyModel& model = DefaultModel();
+  const BodyShape shape = BodyShape::Mean(model);
+  const Pose rest = Pose::Rest(model);
+  const Pose stride = Stride(model, rest, "Left", 0.35);
+  const Eigen::Matrix3Xd at_rest = JointPositions(model, shape, rest), striding = JointPositions(model, shape, stride);
+  const Eigen::Vector3d forward = model.Data().forward_in_model;
+  const int left_foot = *model.Tree().Find("LeftFoot"), right_foot = *model.Tree().Find("RightFoot");
+  const int left_thigh = *model.Tree().Find("LeftUpLeg");
+  const double leg = (at_rest.col(left_thigh) - at_rest.col(left_foot)).norm();
+  EXPECT_NEAR((striding.col(left_foot) - at_rest.col(left_foot)).dot(forward), std::sin(0.35) * leg, 0.05 * leg);
+  EXPECT_NEAR((striding.col(right_foot) - at_rest.col(right_foot)).dot(forward), -std::sin(0.35) * leg, 0.05 * leg);
+  for (int bone = 0; bone < model.NumBones(); ++bone) {
+    const std::string& name = model.Data().bone_names[bone];
+    if (name == "LeftUpLeg" || name == "RightUpLeg") continue;
+    EXPECT_TRUE(stride.bone_rotations_rad.col(bone).isZero()) << name;
+  }
+  EXPECT_TRUE(Stride(model, rest, "Left", 0.0).bone_rotations_rad.isZero());
+}
+
+// Finding a walker in mid-stride, larger than the model's mean, on four cameras: the body faces
+// the way it walks. From standing starts the search ranked a pose turned across the walk, legs
+// split sideways, as the cheapest, and a larger body than the mean favoured it: 299 mm here
+// without the stride starts and with one contender, 22.7 mm with them (2026-12-17); the
+// benchmark's male Pose2Sim walk, 230 mm over its first 15 frames, 71 mm with them.
+TEST(TrackerTest, FindsAWalkerInMidStrideFacingTheWayTheyWalk) {
+  const BodyModel& model = DefaultModel();
+  const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_stride_test_" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  RenderRingWalk(folder / "seq", 40, 1, 4, 1.08);
+  TrackerOptions options = FastTrackerOptions();
+  options.window_frames = 1;
+  TrackJob job;
+  job.sequence = folder / "seq";
+  job.out = folder / "track";
+  EXPECT_EQ(TrackSequence(job, model, DefaultRig(), options).tracked, 1);
+  const Evaluation evaluation = Evaluate(ReadGroundTruth(folder / "seq"), ReadTrack(folder / "track"), {});
+  std::printf("walker found in mid-stride: MPJPE %.1f mm\n", evaluation.mpjpe_mm);
+  EXPECT_LT(evaluation.mpjpe_mm, 60.0);
+  fs::remove_all(folder);
+}
+
 TEST(PoseFitterTest, PointJacobianMatchesFiniteDifferences) {
   const BodyModel& model = DefaultModel();
   const Rig& rig = DefaultRig();
