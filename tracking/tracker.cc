@@ -36,6 +36,11 @@ Eigen::Vector3d Facing(const BodyModel& model, const Eigen::VectorXd& parameters
 
 bool Cheaper(const PoseFitResult& a, const PoseFitResult& b) { return a.cost < b.cost; }
 
+// Whether `fit` faces at least 90° away from `facing` (Facing of another fit).
+bool FacesAway(const BodyModel& model, const PoseFitResult& fit, const Eigen::Vector3d& facing, const Eigen::Vector3d& up) {
+  return Facing(model, fit.parameters, up).dot(facing) < 0;
+}
+
 }  // namespace
 
 Tracker::Tracker(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options,
@@ -144,27 +149,22 @@ std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const Silhouett
   // The few best refitted with each arm lowered before they are ranked again: from a standing
   // start the right heading is often not the cheapest yet (a walking stride takes longer to
   // reach than legs split sideways with the body turned across the walk).
-  std::vector<char> refitted(fits.size(), 0);
-  const auto refit = [&](size_t k) {
-    if (refitted[k]) return;
-    const int before = fits[k].iterations;
-    TryArmsLowered(views, nullptr, options_.init_iterations, {}, &fits[k]);
-    *iterations += fits[k].iterations - before;
-    refitted[k] = 1;
+  const auto refit = [&](PoseFitResult* fit) {
+    const int before = fit->iterations;
+    TryArmsLowered(views, nullptr, options_.init_iterations, {}, fit);
+    *iterations += fit->iterations - before;
   };
   const size_t contenders = std::min(fits.size(), static_cast<size_t>(options_.init_contenders));
-  for (size_t k = 0; k < contenders; ++k) refit(k);
+  for (size_t k = 0; k < contenders; ++k) refit(&fits[k]);
   std::vector<PoseFitResult> kept(fits.begin(), fits.begin() + static_cast<std::ptrdiff_t>(contenders));
   std::sort(kept.begin(), kept.end(), Cheaper);
   const Eigen::Vector3d facing = Facing(model_, kept.front().parameters, world_up_);
-  const auto faces_away = [&](const PoseFitResult& fit) { return Facing(model_, fit.parameters, world_up_).dot(facing) < 0; };
+  const auto faces_away = [&](const PoseFitResult& fit) { return FacesAway(model_, fit, facing, world_up_); };
   if (std::none_of(kept.begin(), kept.end(), faces_away)) {
-    for (size_t k = contenders; k < fits.size(); ++k) {
-      if (faces_away(fits[k])) {
-        refit(k);
-        kept.push_back(fits[k]);
-        break;
-      }
+    const auto away = std::find_if(fits.begin() + static_cast<std::ptrdiff_t>(contenders), fits.end(), faces_away);
+    if (away != fits.end()) {
+      refit(&*away);
+      kept.push_back(*away);
     }
   }
   return kept;
@@ -174,12 +174,9 @@ std::vector<PoseFitResult> Tracker::TwoHeadings(std::vector<PoseFitResult> conte
   std::stable_sort(contenders.begin(), contenders.end(), Cheaper);
   std::vector<PoseFitResult> kept = {contenders.front()};
   const Eigen::Vector3d facing = Facing(model_, kept.front().parameters, world_up_);
-  for (const PoseFitResult& fit : contenders) {
-    if (Facing(model_, fit.parameters, world_up_).dot(facing) < 0) {
-      kept.push_back(fit);
-      break;
-    }
-  }
+  const auto away = std::find_if(contenders.begin(), contenders.end(),
+                                 [&](const PoseFitResult& fit) { return FacesAway(model_, fit, facing, world_up_); });
+  if (away != contenders.end()) kept.push_back(*away);
   return kept;
 }
 
