@@ -50,6 +50,10 @@ CommandRunner DefineLearn(CLI::App* command) {
   command->add_option("--holdout", options->learning.holdout_subjects,
                       "Last subjects of the index kept out of learning and fitted with fit-scan")
       ->capture_default_str();
+  command->add_option("--template-ridge", options->learning.template_ridge,
+                      "Pull of each subject's template towards the subjects' median where its scans hardly "
+                      "determine it (0: the seed's plain least squares)")
+      ->capture_default_str();
   command->add_option("--threads", options->learning.threads, "Worker threads (0: all cores)")->capture_default_str();
   command->footer(
       "Learns the body model of Livne et al. (supplemental Sec. VII) from a registered-scan corpus\n"
@@ -96,6 +100,8 @@ CommandRunner DefineLearn(CLI::App* command) {
         std::printf("    %-6s %.2f mm\n", region.region.c_str(), region.mean_mm);
       }
     }
+    std::printf("  shape basis per unit score: largest vertex displacement %.1f mm (vertex %d), 99th percentile %.1f mm\n",
+                report.shape_basis.max_mm, report.shape_basis.worst_vertex, report.shape_basis.p99_mm);
     std::printf("  negative weights: %.2f%%; total %.1f s, peak memory %.0f MB\n",
                 100 * report.negative_weight_fraction, report.seconds, report.peak_memory_mb);
 
@@ -103,6 +109,7 @@ CommandRunner DefineLearn(CLI::App* command) {
                            {"corpus", options->corpus},
                            {"rig", rig.name},
                            {"weights", options->weights},
+                           {"template_ridge", options->learning.template_ridge},
                            {"rounds", options->learning.rounds},
                            {"subjects", report.num_subjects},
                            {"scans", report.num_scans},
@@ -117,6 +124,8 @@ CommandRunner DefineLearn(CLI::App* command) {
                            {"holdout_max_mm", report.holdout_max_mm},
                            {"holdout_regions_mm", RegionsJson(report.holdout_regions)},
                            {"negative_weight_fraction", report.negative_weight_fraction},
+                           {"shape_basis_max_mm", report.shape_basis.max_mm},
+                           {"shape_basis_p99_mm", report.shape_basis.p99_mm},
                            {"seconds", report.seconds},
                            {"peak_memory_mb", report.peak_memory_mb}};
     const fs::path report_path = options->report.empty() ? fs::path(options->out + ".report.json") : fs::path(options->report);

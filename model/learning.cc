@@ -160,6 +160,19 @@ double MeanError(const BodyModel& scaffold, const std::vector<Subject>& subjects
   return sum / std::max<size_t>(1, errors.size());
 }
 
+// Each vertex coordinate's median over the templates of the first `count` subjects.
+Eigen::Matrix3Xd MedianTemplate(const std::vector<Subject>& subjects, int count) {
+  Eigen::Matrix3Xd median(3, subjects.front().template_m.cols());
+  std::vector<double> values(count);
+  for (Eigen::Index i = 0; i < median.size(); ++i) {
+    for (int s = 0; s < count; ++s) values[s] = subjects[s].template_m.data()[i];
+    const auto middle = values.begin() + count / 2;
+    std::nth_element(values.begin(), middle, values.end());
+    median.data()[i] = *middle;
+  }
+  return median;
+}
+
 }  // namespace
 
 bool LearningOptions::Check() const {
@@ -174,6 +187,7 @@ bool LearningOptions::Check() const {
   require(num_shape_components >= 0, "shape components must be >= 0");
   require(holdout_subjects >= 0, "held-out subjects must be >= 0");
   require(length_ridge >= 0, "length ridge must be >= 0");
+  require(template_ridge >= 0, "template ridge must be >= 0");
   require(threads >= 0, "threads must be >= 0");
   return ok && pose.Check();
 }
@@ -381,14 +395,19 @@ BodyModel LearnBodyModel(const ScanCorpusIndex& corpus, const LearningRig& rig, 
     });
   }
 
-  // Templates given the current weights and poses (Eq. 19), one subject at a time.
+  // Templates given the current weights and poses (Eq. 19), one subject at a time, with the
+  // ridge towards the training subjects' median (LearningOptions::template_ridge) once there
+  // are templates to take it from: the first solve runs twice.
   auto update_transforms = [&]() {
     ParallelFor(static_cast<int>(scans.size()), options.threads, [&](int i) {
       scans[i].transforms = SkinningTransformsOf(scaffold, subjects[scans[i].subject].lengths_m, scans[i].pose);
     });
   };
+  bool solved_before = false;
   auto solve_templates = [&]() {
     update_transforms();
+    const bool ridged = options.template_ridge > 0 && solved_before;
+    const Eigen::Matrix3Xd median = ridged ? MedianTemplate(subjects, training_subjects) : Eigen::Matrix3Xd();
     ParallelFor(num_subjects, options.threads, [&](int s) {
       Subject& subject = subjects[s];
       subject.template_m.resize(3, rig.NumVertices());
@@ -402,11 +421,18 @@ BodyModel LearnBodyModel(const ScanCorpusIndex& corpus, const LearningRig& rig, 
           normal += linear.transpose() * linear;
           right += linear.transpose() * (scans[scan].vertices_m.col(v) - blended.col(3));
         }
+        if (ridged) {
+          const double ridge = options.template_ridge * static_cast<double>(subject.scans.size());
+          normal.diagonal().array() += ridge;
+          right += ridge * median.col(v);
+        }
         subject.template_m.col(v) = normal.ldlt().solve(right);
       }
     });
+    solved_before = true;
   };
   solve_templates();
+  if (options.template_ridge > 0) solve_templates();
   record("landmarks", 0, MeanError(scaffold, subjects, scans, training_scans, options.threads), step_start);
 
   for (int round = 1; round <= options.rounds; ++round) {
@@ -547,9 +573,28 @@ BodyModel LearnBodyModel(const ScanCorpusIndex& corpus, const LearningRig& rig, 
     fit_all(holdout_scans, &report->holdout_mean_mm, &report->holdout_max_mm, &holdout_vertices);
     report->holdout_regions = RegionErrors(model, holdout_vertices);
   }
+  report->shape_basis = MeasureShapeBasisSpread(model);
   report->seconds = SecondsSince(start);
   report->peak_memory_mb = PeakMemoryMb();
   return model;
+}
+
+ShapeBasisSpread MeasureShapeBasisSpread(const BodyModel& model) {
+  const Eigen::MatrixXf& basis = model.Data().shape_basis;
+  ShapeBasisSpread result;
+  if (basis.cols() == 0 || model.NumVertices() == 0) return result;
+  std::vector<double> spread(model.NumVertices(), 0.0);
+  for (int v = 0; v < model.NumVertices(); ++v) {
+    for (Eigen::Index k = 0; k < basis.cols(); ++k) {
+      spread[v] = std::max<double>(spread[v], 1000 * basis.block(3 * v, k, 3, 1).norm());
+    }
+  }
+  result.worst_vertex = static_cast<int>(std::max_element(spread.begin(), spread.end()) - spread.begin());
+  result.max_mm = spread[result.worst_vertex];
+  const auto p99 = spread.begin() + static_cast<std::ptrdiff_t>(spread.size() * 99 / 100);
+  std::nth_element(spread.begin(), p99, spread.end());
+  result.p99_mm = *p99;
+  return result;
 }
 
 }  // namespace mocap

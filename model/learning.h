@@ -52,6 +52,12 @@ struct LearningOptions {
   int holdout_subjects = 0;
   // Ridge weight of the bone-length regression, relative to the data's scale.
   double length_ridge = 1e-4;
+  // Ridge of each subject's template (Eq. 19) towards the vertex's median over the training
+  // subjects, per scan, against the unit of a rigidly moved vertex. Where a vertex's bones turn
+  // far apart in a scan, its blended transform nearly collapses (linear blend skinning's candy
+  // wrapper) and the scan hardly determines it; unregularised, such vertices became spikes of
+  // several centimetres per unit score in the shape basis. 0: the seed's plain least squares.
+  double template_ridge = 0.01;
   PoseFitOptions pose;
   int threads = 0;  // 0: all cores
   bool Check() const;  // logs each violated constraint and returns false
@@ -69,6 +75,15 @@ struct RegionError {
   double mean_mm = 0;
 };
 
+// How far the shape basis moves each vertex: per vertex, the largest displacement per unit
+// score over the components. A vertex far above the rest is a spike out of the body.
+struct ShapeBasisSpread {
+  double max_mm = 0;
+  double p99_mm = 0;  // the 99th percentile over vertices
+  int worst_vertex = -1;
+};
+ShapeBasisSpread MeasureShapeBasisSpread(const BodyModel& model);
+
 struct LearningReport {
   int num_subjects = 0;
   int num_scans = 0;
@@ -85,6 +100,7 @@ struct LearningReport {
   std::vector<RegionError> holdout_regions;
   // Sum-to-one and non-negativity of the learned weights.
   double negative_weight_fraction = 0;
+  ShapeBasisSpread shape_basis;
   double seconds = 0;
   double peak_memory_mb = 0;
 };

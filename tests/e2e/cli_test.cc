@@ -115,6 +115,9 @@ TEST(CliTest, ScanCorpusFromTheShippedAssets) {
   EXPECT_EQ(ReadMesh(dir / "fit.ply").vertices.cols(), 13380);
   EXPECT_EQ(RunMocap("fit-scan --model " + model + " --scan " + (dir / "missing.ply").string()).exit_code, 2);
   EXPECT_EQ(RunMocap("learn --corpus " + corpus + " --out " + model + " --components 5").exit_code, 2);
+  const RunResult negative_ridge = RunMocap("learn --corpus " + corpus + " --out " + model + " --template-ridge -1");
+  EXPECT_EQ(negative_ridge.exit_code, 2);
+  EXPECT_THAT(negative_ridge.output, HasSubstr("template ridge must be >= 0"));
 
   const RunResult subject = RunMocap("makehuman-subject --height 1 --out " + (dir / "tall.ply").string());
   ASSERT_EQ(subject.exit_code, 0) << subject.output;

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/file_util.h"
 #include "model/mesh_io.h"
+#include "model/model_io.h"
 
 namespace mocap {
 namespace {
@@ -74,6 +75,21 @@ TEST(LearningTest, LearnedModelBeatsItsStartAndFitsHeldOutSubjects) {
   // than the starting point of learning on the training scans themselves.
   EXPECT_LT(report.holdout_mean_mm, start_mm);
   EXPECT_LT(report.holdout_mean_mm, 20.0);
+  // Every vertex's spread is measured (on 8 subjects the length regression leaves almost nothing
+  // for the shape basis, so its size says little here; the shipped model's is checked below).
+  EXPECT_GE(report.shape_basis.worst_vertex, 0);
+  EXPECT_GE(report.shape_basis.max_mm, report.shape_basis.p99_mm);
+}
+
+// No vertex of the shipped model's shape basis sticks out of the body. Learned without the
+// template ridge (LearningOptions::template_ridge), vertices at the side of the neck, which
+// scans in some poses hardly determine, moved 112 mm per unit score against 27 mm at the 99th
+// percentile: at the score of a large man a spike 0.4 m long left the head.
+TEST(LearningTest, ShippedModelsShapeBasisHasNoSpikes) {
+  const ShapeBasisSpread spread = MeasureShapeBasisSpread(ReadBodyModel(kData / "models" / "default.mbm"));
+  std::printf("shipped shape basis: largest %.1f mm per unit score (vertex %d), 99th percentile %.1f mm\n", spread.max_mm,
+              spread.worst_vertex, spread.p99_mm);
+  EXPECT_LT(spread.max_mm, 1.5 * spread.p99_mm) << "vertex " << spread.worst_vertex;
 }
 
 TEST(LearningTest, BadCorporaAreRejectedBeforeLearning) {
