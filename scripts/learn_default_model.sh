@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces data/models/default.mbm from the shipped assets: the seed-sized MakeHuman scan
 # corpus (synth-scans defaults, seed 1), then `mocap learn` on 100 subjects with the last 11
-# held out and fitted with fit-scan. About 2.5 minutes on 2 cores.
+# held out and fitted with fit-scan. About 4.5–5.5 minutes on 2 cores (270 and 327 s measured).
 #   Usage: scripts/learn_default_model.sh [work folder, default out/default_model]
 set -euo pipefail
 cd "$(dirname "$0")/.."
