@@ -395,18 +395,16 @@ BodyModel LearnBodyModel(const ScanCorpusIndex& corpus, const LearningRig& rig, 
     });
   }
 
-  // Templates given the current weights and poses (Eq. 19), one subject at a time, with the
-  // ridge towards the training subjects' median (LearningOptions::template_ridge) once there
-  // are templates to take it from: the first solve runs twice.
+  // Templates given the current weights and the transforms of the current poses (Eq. 19), one
+  // subject at a time; `ridged`: with the ridge towards the training subjects' median of the
+  // templates solved before (LearningOptions::template_ridge), so the first solve runs twice.
   auto update_transforms = [&]() {
     ParallelFor(static_cast<int>(scans.size()), options.threads, [&](int i) {
       scans[i].transforms = SkinningTransformsOf(scaffold, subjects[scans[i].subject].lengths_m, scans[i].pose);
     });
   };
-  bool solved_before = false;
-  auto solve_templates = [&]() {
-    update_transforms();
-    const bool ridged = options.template_ridge > 0 && solved_before;
+  const bool with_ridge = options.template_ridge > 0;
+  auto solve_templates = [&](bool ridged) {
     const Eigen::Matrix3Xd median = ridged ? MedianTemplate(subjects, training_subjects) : Eigen::Matrix3Xd();
     ParallelFor(num_subjects, options.threads, [&](int s) {
       Subject& subject = subjects[s];
@@ -429,10 +427,10 @@ BodyModel LearnBodyModel(const ScanCorpusIndex& corpus, const LearningRig& rig, 
         subject.template_m.col(v) = normal.ldlt().solve(right);
       }
     });
-    solved_before = true;
   };
-  solve_templates();
-  if (options.template_ridge > 0) solve_templates();
+  update_transforms();
+  solve_templates(false);
+  if (with_ridge) solve_templates(true);
   record("landmarks", 0, MeanError(scaffold, subjects, scans, training_scans, options.threads), step_start);
 
   for (int round = 1; round <= options.rounds; ++round) {
@@ -475,9 +473,9 @@ BodyModel LearnBodyModel(const ScanCorpusIndex& corpus, const LearningRig& rig, 
     update_transforms();
     record("weights", round, MeanError(scaffold, subjects, scans, training_scans, options.threads), step_start);
 
-    // (b) Templates (Eq. 19).
+    // (b) Templates (Eq. 19), with the transforms updated after the weights.
     step_start = std::chrono::steady_clock::now();
-    solve_templates();
+    solve_templates(with_ridge);
     record("templates", round, MeanError(scaffold, subjects, scans, training_scans, options.threads), step_start);
 
     // (c) Poses by BFGS, every scan independently.
