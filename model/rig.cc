@@ -11,7 +11,7 @@ namespace {
 
 constexpr double kRadiansPerDegree = M_PI / 180.0;
 
-// {"type": "ball"|"hinge"|"fixed", "axis": [x, y, z], "limits_deg": [[min, max], ...]}
+// {"type": "ball"|"hinge"|"fixed", "axis": [x, y, z], "limits_deg": [[min, max], ...], "twist_prior": bool}
 JointSpec ReadJointSpec(JsonObjectReader reader) {
   JointSpec joint;
   reader.ReadEnum<JointType>(
@@ -45,6 +45,10 @@ JointSpec ReadJointSpec(JsonObjectReader reader) {
       joint.max_rad.push_back(max_deg * kRadiansPerDegree);
     }
   }
+  if (reader.Has("twist_prior")) {
+    reader.Read("twist_prior", &joint.twist_prior);
+    CheckValue(!joint.twist_prior || joint.type == JointType::kBall, reader, "twist_prior", "only a ball joint has a twist prior");
+  }
   reader.Finish();
   return joint;
 }
@@ -67,6 +71,10 @@ bool JointSpec::Check() const {
   bool ok = true;
   if (type == JointType::kHinge && std::abs(hinge_axis.norm() - 1.0) > 1e-6) {
     spdlog::error("joint: hinge axis must be a unit vector");
+    ok = false;
+  }
+  if (twist_prior && type != JointType::kBall) {
+    spdlog::error("joint: only a ball joint has a twist prior");
     ok = false;
   }
   const size_t expected = static_cast<size_t>(NumParameters());
@@ -118,7 +126,8 @@ Rig::Rig(const BodyModel& model, const RigConfig& config) {
     const auto it = config.joints.find(tree.Name(bone));
     joints_[bone] = it != config.joints.end() ? it->second : config.default_joint;
     if (bone == root_) {
-      joints_[bone] = JointSpec{JointType::kFixed, Eigen::Vector3d::UnitX(), {}, {}};
+      joints_[bone] = JointSpec();
+      joints_[bone].type = JointType::kFixed;
       continue;  // the root turns through the root rotation
     }
     if (joints_[bone].NumParameters() > 0) {
@@ -126,6 +135,14 @@ Rig::Rig(const BodyModel& model, const RigConfig& config) {
       num_parameters_ += joints_[bone].NumParameters();
     }
   }
+}
+
+std::vector<int> Rig::TwistParameters() const {
+  std::vector<int> indices;
+  for (size_t bone = 0; bone < joints_.size(); ++bone) {
+    if (joints_[bone].type == JointType::kBall && joints_[bone].twist_prior && offsets_[bone] >= 0) indices.push_back(offsets_[bone] + 1);
+  }
+  return indices;
 }
 
 Pose Rig::ToPose(const Eigen::VectorXd& parameters) const {

@@ -30,6 +30,11 @@ struct JointSpec {
   // hinge; empty means unlimited.
   std::vector<double> min_rad;
   std::vector<double> max_rad;
+  // Ball joints only: the tracker keeps this joint's turn about its own bone (the y component)
+  // near zero with a soft prior (TrackerOptions::twist_prior_weight). Silhouettes hardly see a
+  // thigh or the spine twist, so without it the pelvis can turn away from the chest while the
+  // thighs twist back.
+  bool twist_prior = false;
 
   int NumParameters() const;
   bool Check() const;  // logs each violated constraint and returns false
@@ -89,6 +94,9 @@ class Rig {
   Eigen::VectorXd FromPose(const Pose& pose) const;
   // Lower and upper bounds of every parameter (±infinity where unlimited).
   void Bounds(Eigen::VectorXd* lower, Eigen::VectorXd* upper) const;
+  // Indices of the parameters the twist prior holds: the y component of every ball joint with
+  // twist_prior.
+  std::vector<int> TwistParameters() const;
 
  private:
   std::vector<JointSpec> joints_;

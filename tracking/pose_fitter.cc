@@ -36,6 +36,11 @@ std::unique_ptr<ceres::Problem> BuildProblem(const PoseFitter& fitter, const std
     weights.head<3>().setConstant(prior_scale * options.prior_translation_weight);
     problem->AddResidualBlock(new PriorResidual(prior, weights), nullptr, parameters);
   }
+  if (problem->NumResidualBlocks() > 0) {
+    if (ceres::CostFunction* twist = NewTwistPrior(fitter.GetRig(), options.twist_prior_weight)) {
+      problem->AddResidualBlock(twist, nullptr, parameters);
+    }
+  }
   if (problem->NumResidualBlocks() == 0) return problem;
   Eigen::VectorXd lower, upper;
   fitter.GetRig().Bounds(&lower, &upper);
@@ -47,6 +52,14 @@ std::unique_ptr<ceres::Problem> BuildProblem(const PoseFitter& fitter, const std
 }
 
 }  // namespace
+
+ceres::CostFunction* NewTwistPrior(const Rig& rig, double weight) {
+  const std::vector<int> twists = rig.TwistParameters();
+  if (!(weight > 0) || twists.empty()) return nullptr;
+  Eigen::VectorXd weights = Eigen::VectorXd::Zero(rig.NumParameters());
+  for (int index : twists) weights[index] = weight;
+  return new PriorResidual(Eigen::VectorXd::Zero(rig.NumParameters()), weights);
+}
 
 PoseFitter::PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options)
     : model_(model), rig_(rig), shape_(shape), options_(options) {

@@ -2,7 +2,8 @@
 // (root translation and rotation, joint rotations within their limits) with the silhouette
 // terms of silhouette_terms.h (inside and coverage, every view; coverage correspondences
 // refreshed between solves) and a temporal prior: the parameters stay near a prediction
-// (constant velocity), weighted per radian and per metre.
+// (constant velocity), weighted per radian and per metre; and the twist prior (NewTwistPrior)
+// on the rig's twist-prior joints.
 // Bone lengths and shape are held fixed here (the body the fitter was made with).
 //
 // Derivatives are analytic and shared: one pass per parameter vector differentiates every
@@ -22,6 +23,7 @@
 #include "tracking/tracker_options.h"
 
 namespace ceres {
+class CostFunction;
 class Problem;
 }
 
@@ -30,6 +32,11 @@ namespace mocap {
 // Adds more terms on the frame's parameters (rig.NumParameters() values) to a problem the
 // fitter built, e.g. the physics prior (tracking/physics_prior.h); called for every problem.
 using ExtraResiduals = std::function<void(ceres::Problem* problem, double* parameters)>;
+
+// The twist prior over a frame's parameters: r = weight · (twist component) for each of
+// rig.TwistParameters(); null when there are none or weight is 0. The caller owns it (or hands
+// it to a problem).
+ceres::CostFunction* NewTwistPrior(const Rig& rig, double weight);
 
 struct PoseFitResult {
   Eigen::VectorXd parameters;
@@ -51,7 +58,7 @@ class PoseFitter {
 
   // The sampled model points (3 x P, world) for rig parameters, and their unit normals.
   Eigen::Matrix3Xd ModelPoints(const Eigen::VectorXd& parameters, Eigen::Matrix3Xd* normals = nullptr) const;
-  // The cost the fitter minimises at `parameters` (robust losses applied, no prior), with
+  // The cost the fitter minimises at `parameters` (robust losses applied, the twist prior but no temporal prior), with
   // correspondences taken at `correspondences_at` (default: `parameters`); its gradient through
   // `gradient` when not null.
   double Cost(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,

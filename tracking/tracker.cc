@@ -138,11 +138,15 @@ std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const Silhouett
   *iterations = 0;
   for (int h = 0; h < options_.heading_candidates; ++h) {
     const double heading = 2 * M_PI * h / options_.heading_candidates;
-    for (Pose pose : starts) {
+    for (size_t s = 0; s < starts.size(); ++s) {
+      Pose pose = starts[s];
       pose.root_rotation_rad = QuaternionToAxisAngle(Eigen::Quaterniond(Eigen::AngleAxisd(heading, world_up_)) * upright);
       const Eigen::VectorXd start = rig_.FromPose(pose);
       fits.push_back(fitter_->Fit(views, start, start, 0.0, options_.init_iterations));
       *iterations += fits.back().iterations;
+      const Eigen::Vector3d facing = Facing(model_, fits.back().parameters, world_up_);
+      spdlog::debug("start {} at heading {:.0f}°: cost {:.1f}, facing ({:.2f}, {:.2f}, {:.2f})", s, heading * 180 / M_PI,
+                    fits.back().cost, facing.x(), facing.y(), facing.z());
     }
   }
   std::sort(fits.begin(), fits.end(), Cheaper);
@@ -222,6 +226,8 @@ Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& 
     if (denominator > 0) scale += 0.5 * (a - c) / denominator * (scales[1] - scales[0]);
   }
   scale_ = scale;
+  spdlog::debug("body scale {:.3f} (cost {:.1f} at {:.2f}, {:.1f} at {:.2f})", scale, costs.front(), scales.front(),
+                costs.back(), scales.back());
   shape_ = mean_shape_;
   shape_.bone_lengths_m *= scale_;
   fitter_ = std::make_unique<PoseFitter>(model_, rig_, shape_, options_);

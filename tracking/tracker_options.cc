@@ -20,6 +20,7 @@ bool TrackerOptions::Check() const {
   require(inside_loss_px > 0 && coverage_loss_px > 0 && coverage_loss_coarse_px > 0, "loss scales must be positive");
   require(coverage_outline_cosine > 0 && coverage_outline_cosine <= 1, "coverage_outline_cosine must be in (0, 1]");
   require(prior_rotation_weight >= 0 && prior_translation_weight >= 0, "prior weights must not be negative");
+  require(twist_prior_weight >= 0, "twist_prior_weight must not be negative");
   require(velocity_damping >= 0 && velocity_damping <= 1, "velocity_damping must be in [0, 1]");
   require(max_iterations >= 1 && correspondence_rounds >= 1, "iterations and rounds must be at least 1");
   require(heading_candidates >= 1 && init_iterations >= 1, "heading_candidates and init_iterations must be at least 1");
@@ -54,6 +55,7 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("prior_rotation_weight", &options.prior_rotation_weight);
   reader.Read("prior_translation_weight", &options.prior_translation_weight);
   reader.Read("velocity_damping", &options.velocity_damping);
+  reader.Read("twist_prior_weight", &options.twist_prior_weight);
   reader.Read("max_iterations", &options.max_iterations);
   reader.Read("correspondence_rounds", &options.correspondence_rounds);
   reader.Read("heading_candidates", &options.heading_candidates);

@@ -31,6 +31,12 @@ struct TrackerOptions {
   double prior_rotation_weight = 8.0;
   double prior_translation_weight = 40.0;
   double velocity_damping = 0.7;
+  // The twist prior: residual weight per radian holding each twist-prior joint of the rig
+  // (configs/rigs/*.json, "twist_prior") at no turn about its bone, in every pose fit and in the
+  // body fit; 0 turns it off. Off, the large man of walk_p2s_male_noisy was tracked with his
+  // pelvis turned 50–110° from his chest and the thighs twisted back to the joint limit, and his
+  // legs swapped as they passed (163 mm MPJPE; 91 mm with it, 2026-12-17).
+  double twist_prior_weight = 40.0;
   // Levenberg–Marquardt iterations per solve and solves per frame (the coverage term's
   // correspondences are refreshed between solves).
   int max_iterations = 10;

@@ -1,5 +1,8 @@
 #include "model/rig.h"
 
+#include <algorithm>
+#include <vector>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -28,6 +31,15 @@ TEST(RigTest, CmuRigResolvesAgainstTheHumanoid) {
   EXPECT_NEAR(lower[rig.ParameterOffset(knee)], -160 * M_PI / 180, 1e-12);
   EXPECT_NEAR(upper[rig.ParameterOffset(knee)], 5 * M_PI / 180, 1e-12);
   EXPECT_EQ(rig.ParameterOffset(*model.Tree().Find("LThumb")), -1);
+  // The twist prior holds the spine's three joints and the thighs, about their own bones (y).
+  std::vector<int> expected;
+  for (const char* name : {"LowerBack", "Spine", "Spine1", "LeftUpLeg", "RightUpLeg"}) {
+    expected.push_back(rig.ParameterOffset(*model.Tree().Find(name)) + 1);
+  }
+  std::vector<int> twists = rig.TwistParameters();
+  std::sort(twists.begin(), twists.end());
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(twists, expected);
 }
 
 TEST(RigTest, ParametersAndPosesConvertBothWays) {
@@ -76,6 +88,9 @@ TEST(RigTest, BadConfigsNameFileAndKey) {
               HasSubstr("expected 1 [min, max] pairs"));
   EXPECT_THAT(ConfigError(R"({"bones": {"LeftLeg": {"type": "ball", "axis": [1, 0, 0]}}})"),
               HasSubstr("only a hinge has an axis"));
+  EXPECT_THAT(ConfigError(R"({"bones": {"LeftLeg": {"type": "hinge", "twist_prior": true}}})"),
+              HasSubstr("bones: LeftLeg: twist_prior: only a ball joint has a twist prior"));
+  EXPECT_THAT(ConfigError(R"({"bones": {"LeftUpLeg": {"type": "ball", "twist_prior": 1}}})"), HasSubstr("twist_prior"));
   EXPECT_THAT(ConfigError(R"({"bone": {}})"), HasSubstr("unknown key 'bone'"));
 }
 

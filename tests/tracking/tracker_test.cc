@@ -1,9 +1,12 @@
 #include "tracking/track_sequence.h"
 #include "tracking/tracker.h"
 
+#include <algorithm>
 #include <fstream>
+#include <memory>
 #include <random>
 
+#include <ceres/ceres.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -209,6 +212,25 @@ TEST(PoseFitterTest, CostGradientMatchesFiniteDifferences) {
   }
   EXPECT_GT(largest, 1.0);
   EXPECT_LT(worst, 1e-3 * largest);
+}
+
+// The twist prior: a residual on each twist-prior joint's turn about its bone, none elsewhere.
+TEST(PoseFitterTest, TwistPriorHoldsTheRigsTwistJoints) {
+  const Rig& rig = DefaultRig();
+  EXPECT_EQ(NewTwistPrior(rig, 0.0), nullptr);
+  std::unique_ptr<ceres::CostFunction> prior(NewTwistPrior(rig, 40.0));
+  ASSERT_NE(prior, nullptr);
+  ASSERT_EQ(prior->num_residuals(), rig.NumParameters());
+  Eigen::VectorXd parameters = Eigen::VectorXd::Constant(rig.NumParameters(), 0.5);
+  Eigen::VectorXd residuals(rig.NumParameters());
+  const double* blocks[] = {parameters.data()};
+  ASSERT_TRUE(prior->Evaluate(blocks, residuals.data(), nullptr));
+  const std::vector<int> twists = rig.TwistParameters();
+  ASSERT_FALSE(twists.empty());
+  for (int i = 0; i < rig.NumParameters(); ++i) {
+    const bool twist = std::find(twists.begin(), twists.end(), i) != twists.end();
+    EXPECT_DOUBLE_EQ(residuals[i], twist ? 20.0 : 0.0) << "parameter " << i;
+  }
 }
 
 TEST(SilhouetteViewTest, OutsideDistanceAndItsGradient) {
