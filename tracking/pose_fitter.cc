@@ -36,12 +36,10 @@ std::unique_ptr<ceres::Problem> BuildProblem(const PoseFitter& fitter, const std
     weights.head<3>().setConstant(prior_scale * options.prior_translation_weight);
     problem->AddResidualBlock(new PriorResidual(prior, weights), nullptr, parameters);
   }
-  if (problem->NumResidualBlocks() > 0) {
-    if (ceres::CostFunction* twist = NewTwistPrior(fitter.GetRig(), options.twist_prior_weight)) {
-      problem->AddResidualBlock(twist, nullptr, parameters);
-    }
-  }
   if (problem->NumResidualBlocks() == 0) return problem;
+  if (ceres::CostFunction* twist = NewTwistPrior(fitter.GetRig(), options.twist_prior_weight)) {
+    problem->AddResidualBlock(twist, nullptr, parameters);
+  }
   Eigen::VectorXd lower, upper;
   fitter.GetRig().Bounds(&lower, &upper);
   for (int i = 0; i < n; ++i) {

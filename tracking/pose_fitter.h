@@ -58,9 +58,9 @@ class PoseFitter {
 
   // The sampled model points (3 x P, world) for rig parameters, and their unit normals.
   Eigen::Matrix3Xd ModelPoints(const Eigen::VectorXd& parameters, Eigen::Matrix3Xd* normals = nullptr) const;
-  // The cost the fitter minimises at `parameters` (robust losses applied, the twist prior but no temporal prior), with
-  // correspondences taken at `correspondences_at` (default: `parameters`); its gradient through
-  // `gradient` when not null.
+  // The cost the fitter minimises at `parameters` (robust losses applied, the twist prior but no
+  // temporal prior), with correspondences taken at `correspondences_at` (default: `parameters`);
+  // its gradient through `gradient` when not null.
   double Cost(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
               Eigen::VectorXd* gradient = nullptr, const Eigen::VectorXd* correspondences_at = nullptr) const;
 

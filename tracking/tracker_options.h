@@ -35,7 +35,8 @@ struct TrackerOptions {
   // (configs/rigs/*.json, "twist_prior") at no turn about its bone, in every pose fit and in the
   // body fit; 0 turns it off. Off, the large man of walk_p2s_male_noisy was tracked with his
   // pelvis turned 50–110° from his chest and the thighs twisted back to the joint limit, and his
-  // legs swapped as they passed (163 mm MPJPE; 91 mm with it, 2026-12-17).
+  // legs swapped as they passed (162.9 mm MPJPE; 67.7 mm with it; scripts/run_benchmark.sh,
+  // 2026-12-17).
   double twist_prior_weight = 40.0;
   // Levenberg–Marquardt iterations per solve and solves per frame (the coverage term's
   // correspondences are refreshed between solves).
