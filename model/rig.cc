@@ -11,7 +11,7 @@ namespace {
 
 constexpr double kRadiansPerDegree = M_PI / 180.0;
 
-// {"type": "ball"|"hinge"|"fixed", "axis": [x, y, z], "limits_deg": [[min, max], ...], "twist_prior": bool}
+// {"type": "ball"|"hinge"|"fixed", "axis": [x, y, z], "limits_deg": [[min, max], ...], "twist_prior": bool, "bend_prior": bool}
 JointSpec ReadJointSpec(JsonObjectReader reader) {
   JointSpec joint;
   reader.ReadEnum<JointType>(
@@ -49,6 +49,10 @@ JointSpec ReadJointSpec(JsonObjectReader reader) {
     reader.Read("twist_prior", &joint.twist_prior);
     CheckValue(!joint.twist_prior || joint.type == JointType::kBall, reader, "twist_prior", "only a ball joint has a twist prior");
   }
+  if (reader.Has("bend_prior")) {
+    reader.Read("bend_prior", &joint.bend_prior);
+    CheckValue(!joint.bend_prior || joint.type == JointType::kHinge, reader, "bend_prior", "only a hinge has a bend prior");
+  }
   reader.Finish();
   return joint;
 }
@@ -75,6 +79,10 @@ bool JointSpec::Check() const {
   }
   if (twist_prior && type != JointType::kBall) {
     spdlog::error("joint: only a ball joint has a twist prior");
+    ok = false;
+  }
+  if (bend_prior && type != JointType::kHinge) {
+    spdlog::error("joint: only a hinge has a bend prior");
     ok = false;
   }
   const size_t expected = static_cast<size_t>(NumParameters());
@@ -141,6 +149,14 @@ std::vector<int> Rig::TwistParameters() const {
   std::vector<int> indices;
   for (size_t bone = 0; bone < joints_.size(); ++bone) {
     if (joints_[bone].type == JointType::kBall && joints_[bone].twist_prior && offsets_[bone] >= 0) indices.push_back(offsets_[bone] + 1);
+  }
+  return indices;
+}
+
+std::vector<int> Rig::BendParameters() const {
+  std::vector<int> indices;
+  for (size_t bone = 0; bone < joints_.size(); ++bone) {
+    if (joints_[bone].type == JointType::kHinge && joints_[bone].bend_prior && offsets_[bone] >= 0) indices.push_back(offsets_[bone]);
   }
   return indices;
 }

@@ -35,6 +35,11 @@ struct JointSpec {
   // thigh or the spine twist, so without it the pelvis can turn away from the chest while the
   // thighs twist back.
   bool twist_prior = false;
+  // Hinges only: the tracker keeps this joint near straight (angle 0) with a soft prior
+  // (TrackerOptions::bend_prior_weight). An elbow folded in front of the chest hides its forearm
+  // inside the torso's silhouette, where it costs nothing, so without a pull the other way a
+  // fit that loses an arm folds it there.
+  bool bend_prior = false;
 
   int NumParameters() const;
   bool Check() const;  // logs each violated constraint and returns false
@@ -97,6 +102,8 @@ class Rig {
   // Indices of the parameters the twist prior holds: the y component of every ball joint with
   // twist_prior.
   std::vector<int> TwistParameters() const;
+  // Indices of the parameters the bend prior holds: the angle of every hinge with bend_prior.
+  std::vector<int> BendParameters() const;
 
  private:
   std::vector<JointSpec> joints_;

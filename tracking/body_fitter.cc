@@ -217,8 +217,8 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
         problem.AddResidualBlock(MakeSilhouetteCost(function, {num_pose, n}, frames[f].views, points, normals,
                                                     joint_options, options.coverage_loss_px),
                                  nullptr, pose, body.data());
-        if (ceres::CostFunction* twist = NewTwistPrior(rig, options.twist_prior_weight)) {
-          problem.AddResidualBlock(twist, nullptr, pose);
+        if (ceres::CostFunction* joint_prior = NewJointPrior(rig, options)) {
+          problem.AddResidualBlock(joint_prior, nullptr, pose);
         }
         for (int i = 0; i < num_pose; ++i) {
           if (std::isfinite(lower[i])) problem.SetParameterLowerBound(pose, i, lower[i]);

@@ -37,8 +37,8 @@ std::unique_ptr<ceres::Problem> BuildProblem(const PoseFitter& fitter, const std
     problem->AddResidualBlock(new PriorResidual(prior, weights), nullptr, parameters);
   }
   if (problem->NumResidualBlocks() == 0) return problem;
-  if (ceres::CostFunction* twist = NewTwistPrior(fitter.GetRig(), options.twist_prior_weight)) {
-    problem->AddResidualBlock(twist, nullptr, parameters);
+  if (ceres::CostFunction* joint_prior = NewJointPrior(fitter.GetRig(), options)) {
+    problem->AddResidualBlock(joint_prior, nullptr, parameters);
   }
   Eigen::VectorXd lower, upper;
   fitter.GetRig().Bounds(&lower, &upper);
@@ -51,11 +51,11 @@ std::unique_ptr<ceres::Problem> BuildProblem(const PoseFitter& fitter, const std
 
 }  // namespace
 
-ceres::CostFunction* NewTwistPrior(const Rig& rig, double weight) {
-  const std::vector<int> twists = rig.TwistParameters();
-  if (!(weight > 0) || twists.empty()) return nullptr;
+ceres::CostFunction* NewJointPrior(const Rig& rig, const TrackerOptions& options) {
   Eigen::VectorXd weights = Eigen::VectorXd::Zero(rig.NumParameters());
-  for (int index : twists) weights[index] = weight;
+  for (int index : rig.TwistParameters()) weights[index] = options.twist_prior_weight;
+  for (int index : rig.BendParameters()) weights[index] = options.bend_prior_weight;
+  if (!(weights.maxCoeff() > 0)) return nullptr;
   return new PriorResidual(Eigen::VectorXd::Zero(rig.NumParameters()), weights);
 }
 

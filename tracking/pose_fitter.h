@@ -2,8 +2,8 @@
 // (root translation and rotation, joint rotations within their limits) with the silhouette
 // terms of silhouette_terms.h (inside and coverage, every view; coverage correspondences
 // refreshed between solves) and a temporal prior: the parameters stay near a prediction
-// (constant velocity), weighted per radian and per metre; and the twist prior (NewTwistPrior)
-// on the rig's twist-prior joints.
+// (constant velocity), weighted per radian and per metre; and the joint prior (NewJointPrior)
+// on the rig's twist-prior and bend-prior joints.
 // Bone lengths and shape are held fixed here (the body the fitter was made with).
 //
 // Derivatives are analytic and shared: one pass per parameter vector differentiates every
@@ -33,10 +33,10 @@ namespace mocap {
 // fitter built, e.g. the physics prior (tracking/physics_prior.h); called for every problem.
 using ExtraResiduals = std::function<void(ceres::Problem* problem, double* parameters)>;
 
-// The twist prior over a frame's parameters: r = weight · (twist component) for each of
-// rig.TwistParameters(); null when there are none or weight is 0. The caller owns it (or hands
-// it to a problem).
-ceres::CostFunction* NewTwistPrior(const Rig& rig, double weight);
+// The joint prior over a frame's parameters: r = twist_prior_weight · (twist component) for each
+// of rig.TwistParameters() and r = bend_prior_weight · (hinge angle) for each of
+// rig.BendParameters(); null when it holds nothing. The caller owns it (or hands it to a problem).
+ceres::CostFunction* NewJointPrior(const Rig& rig, const TrackerOptions& options);
 
 struct PoseFitResult {
   Eigen::VectorXd parameters;
@@ -65,6 +65,7 @@ class PoseFitter {
               Eigen::VectorXd* gradient = nullptr, const Eigen::VectorXd* correspondences_at = nullptr) const;
 
   const Rig& GetRig() const { return rig_; }
+  const BodyModel& GetModel() const { return model_; }
   const std::vector<int>& PointVertices() const { return point_vertices_; }
 
   // The sampled points (3 x P) and, when `jacobian` is not null, their derivatives with respect

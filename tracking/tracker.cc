@@ -13,6 +13,7 @@
 #include "capture/camera_rig.h"
 #include "capture/mask_noise.h"
 #include "capture/mesh_render.h"
+#include "model/mesh_io.h"
 #include "core/log.h"
 #include "core/parallel.h"
 #include "core/progress.h"
@@ -51,8 +52,7 @@ Tracker::Tracker(const BodyModel& model, const Rig& rig, const BodyShape& shape,
       options_(options),
       world_up_(world_up.normalized()),
       mean_shape_(shape),
-      fitter_(std::make_unique<PoseFitter>(model, rig, shape, options)),
-      mesh_{Eigen::Matrix3Xd(), model.Data().faces} {}
+      fitter_(std::make_unique<PoseFitter>(model, rig, shape, options)) {}
 
 std::vector<const SilhouetteView*> Tracker::Usable(const std::vector<SilhouetteView>& views, std::vector<int>* indices) const {
   std::vector<const SilhouetteView*> usable;
@@ -96,16 +96,16 @@ std::optional<Tracker::LeftOutView> Tracker::DisagreeingView(int frame, const st
 }
 
 std::vector<double> Tracker::SilhouetteIoU(const Eigen::VectorXd& parameters, const std::vector<const SilhouetteView*>& views,
-                                           std::vector<cv::Mat>* model_masks) {
+                                           std::vector<cv::Mat>* model_masks) const {
   BodyState<double> state(model_);
   SetShape(model_, shape_, &state);
   SetPose(model_, rig_.ToPose(parameters), &state);
-  mesh_.vertices = state.Positions();
+  const Mesh mesh{state.Positions(), model_.Data().faces};
   std::vector<double> iou(views.size());
   std::vector<cv::Mat> masks(views.size());
   ParallelFor(static_cast<int>(views.size()), options_.threads, [&](int v) {
     cv::Mat image, depth;
-    RenderMesh(mesh_, views[v]->GetCamera(), MeshRenderOptions{}, &image, &depth, &masks[v]);
+    RenderMesh(mesh, views[v]->GetCamera(), MeshRenderOptions{}, &image, &depth, &masks[v]);
     iou[v] = MaskIoU(masks[v], views[v]->Mask());
   });
   if (model_masks != nullptr) model_masks->insert(model_masks->end(), masks.begin(), masks.end());
@@ -188,12 +188,17 @@ void Tracker::TryArmsLowered(const std::vector<const SilhouetteView*>& views, co
                              int max_iterations, const ExtraResiduals& extra, PoseFitResult* fit) const {
   int iterations = fit->iterations;
   for (const std::string side : {"Left", "Right"}) {
-    const Eigen::VectorXd start = rig_.FromPose(LowerArms(model_, shape_, rig_.ToPose(fit->parameters), world_up_, {side}));
-    const PoseFitResult trial =
-        fitter_->Fit(views, start, prior != nullptr ? *prior : start, prior != nullptr ? 1.0 : 0.0, max_iterations, extra);
-    iterations += trial.iterations;
-    spdlog::debug("{} arm lowered: cost {:.1f} against {:.1f}", side, trial.cost, fit->cost);
-    if (trial.cost < fit->cost) *fit = trial;
+    const Pose from = rig_.ToPose(fit->parameters);
+    PoseFitResult best = *fit;
+    for (double abduction : options_.arm_abductions_rad) {
+      const Eigen::VectorXd start = rig_.FromPose(LowerArms(model_, shape_, from, world_up_, {side}, abduction));
+      const PoseFitResult trial =
+          fitter_->Fit(views, start, prior != nullptr ? *prior : start, prior != nullptr ? 1.0 : 0.0, max_iterations, extra);
+      iterations += trial.iterations;
+      spdlog::debug("{} arm lowered, {:.2f} rad out: cost {:.1f} against {:.1f}", side, abduction, trial.cost, best.cost);
+      if (trial.cost < best.cost) best = trial;
+    }
+    *fit = best;
   }
   fit->iterations = iterations;
 }

@@ -26,7 +26,6 @@
 #include <Eigen/Core>
 
 #include "model/body_model.h"
-#include "model/mesh_io.h"
 #include "model/rig.h"
 #include "tracking/physics_prior.h"
 #include "tracking/pose_fitter.h"
@@ -120,7 +119,7 @@ class Tracker {
   // IoU of the model's silhouette (all vertices, rasterised) with each view's mask; the model's
   // masks are returned through `model_masks` when not null.
   std::vector<double> SilhouetteIoU(const Eigen::VectorXd& parameters, const std::vector<const SilhouetteView*>& views,
-                                    std::vector<cv::Mat>* model_masks = nullptr);
+                                    std::vector<cv::Mat>* model_masks = nullptr) const;
 
  private:
   // A frame waiting for its window to be decided.
@@ -144,8 +143,8 @@ class Tracker {
   // Of `contenders`, the cheapest and, when there is one, the cheapest facing at least 90° away
   // from it.
   std::vector<PoseFitResult> TwoHeadings(std::vector<PoseFitResult> contenders) const;
-  // Refits `fit` with each arm in turn lowered to the side and straightened (LowerArms), keeping
-  // what costs less: a silhouette hardly tells an arm hanging at the side from one raised or
+  // Refits `fit` with each arm in turn lowered to the side and straightened (LowerArms, once per
+  // angle of options.arm_abductions_rad), keeping what costs least: a silhouette hardly tells an arm hanging at the side from one raised or
   // crossed in front of the body, and a fit that reached the second stays there. The refits use
   // the fit's prior (null: none) and extra residuals; fit->iterations counts theirs too.
   void TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior, int max_iterations,
@@ -186,7 +185,6 @@ class Tracker {
   bool cameras_checked_ = false;
   std::vector<LeftOutView> left_out_;
   std::unique_ptr<PoseFitter> fitter_;
-  Mesh mesh_;
   std::optional<Eigen::VectorXd> previous_, before_previous_;
   int previous_frame_ = 0, before_previous_frame_ = 0;  // their frame numbers (live runs skip dropped frames)
   int frames_since_arm_check_ = 0;                        // tracked frames since the last arm check

@@ -1,5 +1,7 @@
 #include "tracking/tracker_options.h"
 
+#include <algorithm>
+
 #include "core/config.h"
 #include "core/log.h"
 
@@ -21,12 +23,16 @@ bool TrackerOptions::Check() const {
   require(coverage_outline_cosine > 0 && coverage_outline_cosine <= 1, "coverage_outline_cosine must be in (0, 1]");
   require(prior_rotation_weight >= 0 && prior_translation_weight >= 0, "prior weights must not be negative");
   require(twist_prior_weight >= 0, "twist_prior_weight must not be negative");
+  require(bend_prior_weight >= 0, "bend_prior_weight must not be negative");
   require(velocity_damping >= 0 && velocity_damping <= 1, "velocity_damping must be in [0, 1]");
   require(max_iterations >= 1 && correspondence_rounds >= 1, "iterations and rounds must be at least 1");
   require(heading_candidates >= 1 && init_iterations >= 1, "heading_candidates and init_iterations must be at least 1");
   require(init_stride_rad >= 0 && init_stride_rad < 1.5, "init_stride_rad must be in [0, 1.5)");
   require(init_contenders >= 1, "init_contenders must be at least 1");
   require(arm_check_frames >= 0, "arm_check_frames must not be negative");
+  require(!arm_abductions_rad.empty() && std::all_of(arm_abductions_rad.begin(), arm_abductions_rad.end(),
+                                                     [](double a) { return a >= 0 && a <= 1.6; }),
+          "arm_abductions_rad must list angles in [0, 1.6]");
   require(lost_iou >= 0 && lost_iou < 1, "lost_iou must be in [0, 1)");
   require(camera_check_ratio >= 0 && camera_check_ratio < 1, "camera_check_ratio must be in [0, 1)");
   require(scale_range >= 0 && scale_range < 0.5, "scale_range must be in [0, 0.5)");
@@ -56,6 +62,7 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("prior_translation_weight", &options.prior_translation_weight);
   reader.Read("velocity_damping", &options.velocity_damping);
   reader.Read("twist_prior_weight", &options.twist_prior_weight);
+  reader.Read("bend_prior_weight", &options.bend_prior_weight);
   reader.Read("max_iterations", &options.max_iterations);
   reader.Read("correspondence_rounds", &options.correspondence_rounds);
   reader.Read("heading_candidates", &options.heading_candidates);
@@ -71,6 +78,7 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("body_shape_prior_weight", &options.body_shape_prior_weight);
   reader.Read("body_chain_prior_weight", &options.body_chain_prior_weight);
   reader.Read("arm_check_frames", &options.arm_check_frames);
+  reader.Read("arm_abductions_rad", &options.arm_abductions_rad);
   reader.Read("lost_iou", &options.lost_iou);
   reader.Read("camera_check_ratio", &options.camera_check_ratio);
   reader.Read("threads", &options.threads);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <vector>
 
 namespace mocap {
 
@@ -38,6 +39,10 @@ struct TrackerOptions {
   // legs swapped as they passed (162.9 mm MPJPE; 67.7 mm with it; scripts/run_benchmark.sh,
   // 2026-12-17).
   double twist_prior_weight = 40.0;
+  // The bend prior: residual weight per radian holding each bend-prior hinge of the rig (the
+  // elbows) near straight, as the twist prior; 0 turns it off. Without it a lost forearm folds
+  // in front of the chest, inside the torso's silhouette.
+  double bend_prior_weight = 12.0;
   // Levenberg–Marquardt iterations per solve and solves per frame (the coverage term's
   // correspondences are refreshed between solves).
   int max_iterations = 10;
@@ -77,6 +82,10 @@ struct TrackerOptions {
   // there when that costs less (Tracker::TryArmsLowered; the first frame found always is).
   // 0: only on the first frame.
   int arm_check_frames = 5;
+  // The arm's starts of that check: tilted outwards from hanging straight down by each of these
+  // angles (LowerArms); one at 0.25 rad keeps an arm clear of the torso, a wider one lets the fit
+  // reach an arm raised sideways.
+  std::vector<double> arm_abductions_rad = {0.25};
   // A frame whose mean silhouette IoU falls below this is reported lost; the next frame is
   // initialised afresh.
   double lost_iou = 0.45;

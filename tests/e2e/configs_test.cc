@@ -19,6 +19,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Writes `text` to `path` and loads it with `load`: the InputError's message, or "" when it loads.
+template <typename Load>
+std::string LoadError(const fs::path& path, const std::string& text, Load load) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path) << text;
+  try {
+    load(path);
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "";
+}
+
 TEST(ConfigsTest, EveryConfigLoads) {
   int loaded = 0;
   for (const auto& entry : fs::recursive_directory_iterator(fs::path(MOCAP_SOURCE_DIR) / "configs")) {
@@ -45,17 +58,7 @@ TEST(ConfigsTest, EveryConfigLoads) {
 // The physics config is read strictly: an unknown key or a bad value names the file and key.
 TEST(ConfigsTest, PhysicsConfigRejectsUnknownKeysAndBadValues) {
   const fs::path folder = fs::temp_directory_path() / "mocap_configs_test_physics";
-  fs::create_directories(folder);
-  auto message_of = [&folder](const std::string& text) -> std::string {
-    const fs::path path = folder / "physics.json";
-    std::ofstream(path) << text;
-    try {
-      ReadPhysicsOptions(path);
-    } catch (const InputError& error) {
-      return error.what();
-    }
-    return "";
-  };
+  const auto message_of = [&folder](const std::string& text) { return LoadError(folder / "physics.json", text, ReadPhysicsOptions); };
   const std::string unknown = message_of(R"({"inertia": {"density": 1000}})");
   EXPECT_NE(unknown.find("physics.json"), std::string::npos) << unknown;
   EXPECT_NE(unknown.find("density"), std::string::npos) << unknown;
@@ -67,6 +70,23 @@ TEST(ConfigsTest, PhysicsConfigRejectsUnknownKeysAndBadValues) {
   EXPECT_NE(message_of(R"({"contacts": {"release_speed_m_s": 0.1}})").find("release_speed_m_s"), std::string::npos);
   EXPECT_NE(message_of(R"({"contacts": {"difference_frames": 0}})").find("difference_frames"), std::string::npos);
   EXPECT_NE(message_of(R"({"contact": {}})").find("'contact'"), std::string::npos);
+  fs::remove_all(folder);
+}
+
+// The tracker config is read strictly too: an unknown key, a value of the wrong type or out of
+// range names the file and the key.
+TEST(ConfigsTest, TrackerConfigRejectsUnknownKeysAndBadValues) {
+  const fs::path folder = fs::temp_directory_path() / "mocap_configs_test_tracker";
+  const auto message_of = [&folder](const std::string& text) { return LoadError(folder / "tracker.json", text, ReadTrackerOptions); };
+  const std::string unknown = message_of(R"({"arm_abduction_rad": [0.25]})");
+  EXPECT_NE(unknown.find("tracker.json"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("arm_abduction_rad"), std::string::npos) << unknown;
+  EXPECT_NE(message_of(R"({"arm_abductions_rad": 0.25})").find("arm_abductions_rad"), std::string::npos);
+  EXPECT_NE(message_of(R"({"arm_abductions_rad": []})").find("tracker.json"), std::string::npos);
+  EXPECT_NE(message_of(R"({"arm_abductions_rad": [0.25, 2.5]})").find("tracker.json"), std::string::npos);
+  EXPECT_NE(message_of(R"({"twist_prior_weight": -1})").find("tracker.json"), std::string::npos);
+  EXPECT_NE(message_of(R"({"bend_prior_weight": "strong"})").find("bend_prior_weight"), std::string::npos);
+  EXPECT_EQ(message_of(R"({"arm_abductions_rad": [0.25, 1.0], "twist_prior_weight": 0})"), "");
   fs::remove_all(folder);
 }
 

@@ -40,6 +40,12 @@ TEST(RigTest, CmuRigResolvesAgainstTheHumanoid) {
   std::sort(twists.begin(), twists.end());
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(twists, expected);
+  // The bend prior holds the elbows.
+  std::vector<int> bends = rig.BendParameters(), elbows;
+  for (const char* name : {"LeftForeArm", "RightForeArm"}) elbows.push_back(rig.ParameterOffset(*model.Tree().Find(name)));
+  std::sort(bends.begin(), bends.end());
+  std::sort(elbows.begin(), elbows.end());
+  EXPECT_EQ(bends, elbows);
 }
 
 TEST(RigTest, ParametersAndPosesConvertBothWays) {
@@ -91,6 +97,8 @@ TEST(RigTest, BadConfigsNameFileAndKey) {
   EXPECT_THAT(ConfigError(R"({"bones": {"LeftLeg": {"type": "hinge", "twist_prior": true}}})"),
               HasSubstr("bones: LeftLeg: twist_prior: only a ball joint has a twist prior"));
   EXPECT_THAT(ConfigError(R"({"bones": {"LeftUpLeg": {"type": "ball", "twist_prior": 1}}})"), HasSubstr("twist_prior"));
+  EXPECT_THAT(ConfigError(R"({"bones": {"LeftArm": {"type": "ball", "bend_prior": true}}})"),
+              HasSubstr("bones: LeftArm: bend_prior: only a hinge has a bend prior"));
   EXPECT_THAT(ConfigError(R"({"bone": {}})"), HasSubstr("unknown key 'bone'"));
 }
 

@@ -214,22 +214,29 @@ TEST(PoseFitterTest, CostGradientMatchesFiniteDifferences) {
   EXPECT_LT(worst, 1e-3 * largest);
 }
 
-// The twist prior: a residual on each twist-prior joint's turn about its bone, none elsewhere.
-TEST(PoseFitterTest, TwistPriorHoldsTheRigsTwistJoints) {
+// The joint prior: a residual on each twist-prior joint's turn about its bone and on each
+// bend-prior hinge's angle, none elsewhere.
+TEST(PoseFitterTest, JointPriorHoldsTheRigsTwistAndBendJoints) {
   const Rig& rig = DefaultRig();
-  EXPECT_EQ(NewTwistPrior(rig, 0.0), nullptr);
-  std::unique_ptr<ceres::CostFunction> prior(NewTwistPrior(rig, 40.0));
+  TrackerOptions options;
+  options.twist_prior_weight = options.bend_prior_weight = 0;
+  EXPECT_EQ(NewJointPrior(rig, options), nullptr);
+  options.twist_prior_weight = 40;
+  options.bend_prior_weight = 8;
+  std::unique_ptr<ceres::CostFunction> prior(NewJointPrior(rig, options));
   ASSERT_NE(prior, nullptr);
   ASSERT_EQ(prior->num_residuals(), rig.NumParameters());
   Eigen::VectorXd parameters = Eigen::VectorXd::Constant(rig.NumParameters(), 0.5);
   Eigen::VectorXd residuals(rig.NumParameters());
   const double* blocks[] = {parameters.data()};
   ASSERT_TRUE(prior->Evaluate(blocks, residuals.data(), nullptr));
-  const std::vector<int> twists = rig.TwistParameters();
+  const std::vector<int> twists = rig.TwistParameters(), bends = rig.BendParameters();
   ASSERT_FALSE(twists.empty());
+  ASSERT_EQ(bends.size(), 2u) << "the elbows";
   for (int i = 0; i < rig.NumParameters(); ++i) {
     const bool twist = std::find(twists.begin(), twists.end(), i) != twists.end();
-    EXPECT_DOUBLE_EQ(residuals[i], twist ? 20.0 : 0.0) << "parameter " << i;
+    const bool bend = std::find(bends.begin(), bends.end(), i) != bends.end();
+    EXPECT_DOUBLE_EQ(residuals[i], twist ? 20.0 : bend ? 4.0 : 0.0) << "parameter " << i;
   }
 }
 
