@@ -58,14 +58,13 @@ class PoseFitter {
 
   // The sampled model points (3 x P, world) for rig parameters, and their unit normals.
   Eigen::Matrix3Xd ModelPoints(const Eigen::VectorXd& parameters, Eigen::Matrix3Xd* normals = nullptr) const;
-  // The cost the fitter minimises at `parameters` (robust losses applied, the twist prior but no
+  // The cost the fitter minimises at `parameters` (robust losses applied, the joint prior but no
   // temporal prior), with correspondences taken at `correspondences_at` (default: `parameters`);
   // its gradient through `gradient` when not null.
   double Cost(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
               Eigen::VectorXd* gradient = nullptr, const Eigen::VectorXd* correspondences_at = nullptr) const;
 
   const Rig& GetRig() const { return rig_; }
-  const BodyModel& GetModel() const { return model_; }
   const std::vector<int>& PointVertices() const { return point_vertices_; }
 
   // The sampled points (3 x P) and, when `jacobian` is not null, their derivatives with respect

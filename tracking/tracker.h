@@ -144,8 +144,9 @@ class Tracker {
   // from it.
   std::vector<PoseFitResult> TwoHeadings(std::vector<PoseFitResult> contenders) const;
   // Refits `fit` with each arm in turn lowered to the side and straightened (LowerArms, once per
-  // angle of options.arm_abductions_rad), keeping what costs least: a silhouette hardly tells an arm hanging at the side from one raised or
-  // crossed in front of the body, and a fit that reached the second stays there. The refits use
+  // angle of options.arm_abductions_rad), keeping what costs least: a silhouette hardly tells an
+  // arm hanging at the side from one raised or crossed in front of the body, and a fit that
+  // reached the second stays there. The refits use
   // the fit's prior (null: none) and extra residuals; fit->iterations counts theirs too.
   void TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior, int max_iterations,
                       const ExtraResiduals& extra, PoseFitResult* fit) const;
