@@ -181,6 +181,7 @@ void TrackWriter::WriteNow(const TrackedFrame& tracked, Tracker& tracker, const 
   }
   stats_.write_ms += MillisecondsSince(stage);
   stats_.solve_ms += tracked.solve_ms;
+  if (!tracked.windowed && tracked.status == "ok") single_solve_ms_.push_back(tracked.solve_ms);
   stats_.iou_ms += tracked.iou_ms;
   ++stats_.frames;
   if (tracked.status == "ok") {
@@ -201,6 +202,8 @@ SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& o
   stats.solve_ms *= per_frame;
   stats.iou_ms *= per_frame;
   stats.write_ms *= per_frame;
+  stats.single_frames = static_cast<int>(single_solve_ms_.size());
+  if (!single_solve_ms_.empty()) stats.single_solve_ms_median = Median(single_solve_ms_);
   for (const Tracker::LeftOutView& view : tracker.LeftOutViews()) {
     problems_.AddWhole({{"camera", setup_.camera_names[view.view]},
                         {"problem", "its silhouettes disagree with the other cameras': the calibration is likely wrong "
@@ -238,6 +241,11 @@ SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& o
                        : "uniform scale of the model's mean bone lengths, measured on the first frame found"}}},
       {"timings_ms_per_frame", {{"read", stats.read_ms}, {"solve", stats.solve_ms},
                                 {"silhouette_iou", stats.iou_ms}, {"write", stats.write_ms}}},
+      {"after_window",
+       {{"about", "frames tracked one by one after the first window: the rate a live run keeps up"},
+        {"frames", stats.single_frames},
+        {"solve_ms_median", stats.single_solve_ms_median >= 0 ? nlohmann::json(stats.single_solve_ms_median)
+                                                              : nlohmann::json(nullptr)}}},
       {"seconds", stats.seconds},
       {"failed_frames", failed_},
       {"input_problems", input_problems}};

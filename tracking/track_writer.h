@@ -32,6 +32,10 @@ struct SequenceTrackStats {
   double solve_ms = 0;   // per frame: fitting
   double iou_ms = 0;     // per frame: model silhouettes for the IoU check
   double write_ms = 0;   // per frame: JSON
+  // The tracking rate a live run keeps up: the median fitting time of the frames tracked one by
+  // one (after the first window), and how many there were; -1 / 0 without any.
+  double single_solve_ms_median = -1;
+  int single_frames = 0;
   double seconds = 0;
   // With a held-out camera: the IoU of the model with its silhouette over the tracked frames
   // where it has one (mean, median, lowest); -1 without.
@@ -101,6 +105,7 @@ class TrackWriter {
   SequenceTrackStats stats_;
   nlohmann::json failed_ = nlohmann::json::array();
   std::vector<double> holdout_iou_, holdout_fitted_iou_;
+  std::vector<double> single_solve_ms_;  // the fitting times of frames tracked one by one
   InputProblems problems_;
   // The physics refinement, built for the body once the first frame comes.
   bool refine_ = false;

@@ -446,6 +446,7 @@ std::vector<TrackedFrame> Tracker::DecideWindow() {
     const double solve_ms = held_[k].solve_ms + MillisecondsSince(frame_start) + (k + 1 == held_.size() ? decide_ms : 0);
     final_frames.push_back(Finalise(held_[k].frame, held_[k].views, fit.parameters, fit.cost,
                                     chosen.iterations[k] + fit.iterations, solve_ms, k == 0));
+    final_frames.back().windowed = true;
   }
   held_.clear();
   hypotheses_.clear();

@@ -41,6 +41,7 @@ struct TrackedFrame {
   // "ok", "lost" (silhouette agreement collapsed), "no silhouette" (no usable view).
   std::string status = "ok";
   bool initialised = false;  // the person was found afresh on this frame
+  bool windowed = false;     // tracked in a window (two headings, the body fitted), not on its own
   double cost = 0;
   int iterations = 0;
   int views = 0;

@@ -89,6 +89,10 @@ TEST(TrackBadInputTest, SurvivesAndRecordsEachProblem) {
   ASSERT_EQ(summary.at("failed_frames").size(), 1u);
   EXPECT_EQ(summary.at("failed_frames")[0].at("frame"), 6);
   EXPECT_EQ(summary.at("failed_frames")[0].at("status"), "no silhouette");
+  // Frames 0-5 are the first window, which the empty frame closes; frame 7 is tracked on its own.
+  EXPECT_EQ(summary.at("after_window").at("frames"), 1);
+  EXPECT_EQ(stats.single_frames, 1);
+  EXPECT_GT(summary.at("after_window").at("solve_ms_median").get<double>(), 0.0);
 
   // The frames with silhouettes are tracked about as well as with every camera right (21 mm):
   // measured 27.8 mm on 2026-12-15 (four cameras left for the frames of the window).
