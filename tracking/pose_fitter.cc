@@ -115,8 +115,12 @@ void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* p
   // moves only the bones below its joint.
   std::vector<double> shifted(parameters, parameters + n);
   std::vector<Matrix34> plus(num_bones), minus(num_bones);
-  std::vector<std::vector<Matrix34>> derivatives(n, std::vector<Matrix34>(num_bones));
-  std::vector<std::vector<char>> moves(n, std::vector<char>(num_bones, 0));
+  // Per bone, the parameters that move it and d A_b / d p_k for each.
+  struct Mover {
+    int parameter;
+    Matrix34 derivative;
+  };
+  std::vector<std::vector<Mover>> movers(num_bones);
   for (int k = 0; k < n; ++k) {
     const double step = 1e-6 * std::max(1.0, std::abs(parameters[k]));
     shifted[k] = parameters[k] + step;
@@ -125,8 +129,8 @@ void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* p
     SkinningTransformsAt(shifted.data(), minus.data());
     shifted[k] = parameters[k];
     for (int b = 0; b < num_bones; ++b) {
-      derivatives[k][b] = (plus[b] - minus[b]) / (2 * step);
-      moves[k][b] = derivatives[k][b].cwiseAbs().maxCoeff() > 0;
+      const Matrix34 derivative = (plus[b] - minus[b]) / (2 * step);
+      if (derivative.cwiseAbs().maxCoeff() > 0) movers[b].push_back({k, derivative});
     }
   }
   jacobian->setZero(3 * num_points, n);
@@ -134,10 +138,9 @@ void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* p
     const int vertex = point_vertices_[i];
     const Eigen::Vector4d homogeneous = point_templates_.col(i).homogeneous();
     for (int w = data.weight_offsets[vertex]; w < data.weight_offsets[vertex + 1]; ++w) {
-      const int bone = data.weight_bones[w];
       const double weight = data.weight_values[w];
-      for (int k = 0; k < n; ++k) {
-        if (moves[k][bone]) jacobian->block<3, 1>(3 * i, k).noalias() += weight * (derivatives[k][bone] * homogeneous);
+      for (const Mover& mover : movers[data.weight_bones[w]]) {
+        jacobian->block<3, 1>(3 * i, mover.parameter).noalias() += weight * (mover.derivative * homogeneous);
       }
     }
   }

@@ -158,7 +158,8 @@ class SilhouetteCost : public ceres::CostFunction {
       if (!visible[i]) pixels[i] = Eigen::Vector2d(-1e4, -1e4);
       if (need) {
         if (visible[i]) {
-          d_pixel.middleRows<2>(2 * i).noalias() = d_pixel_d_point * point_jacobian.middleRows<3>(3 * i);
+          // Coefficient-wise: a 2x3 by 3xn product is too small for Eigen's blocked kernel.
+          d_pixel.middleRows<2>(2 * i).noalias() = d_pixel_d_point.lazyProduct(point_jacobian.middleRows<3>(3 * i));
         } else {
           d_pixel.middleRows<2>(2 * i).setZero();
         }
