@@ -8,3 +8,7 @@ target_compile_definitions(render_bench PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR
 add_executable(silhouette_bench silhouette_bench.cc)
 target_link_libraries(silhouette_bench PRIVATE mocap_capture mocap_warnings benchmark::benchmark)
 target_compile_definitions(silhouette_bench PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
+add_executable(tracker_bench tracker_bench.cc)
+target_link_libraries(tracker_bench PRIVATE mocap_tracking mocap_warnings benchmark::benchmark)
+target_compile_definitions(tracker_bench PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}"
+  MOCAP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")

@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=${1:-out/benchmark}
 shift || true
-mocap=build/app/mocap
+mocap=${MOCAP:-build/app/mocap}  # another build: MOCAP=path/to/mocap
 [ -d "$dir" ] || scripts/make_benchmark.sh "$dir"
 printf "%-26s %7s %9s %9s %10s %9s %7s %9s %9s\n" sequence frames MPJPE PA-MPJPE bone_len skate ok solve_ms single_ms
 for sequence in "$dir"/*/; do

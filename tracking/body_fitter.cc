@@ -238,6 +238,7 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
       solver.max_num_iterations = options.max_iterations;
       solver.logging_type = ceres::SILENT;
       solver.function_tolerance = 1e-6;
+      if (!options.bounds_line_search) solver.max_num_line_search_step_size_iterations = 0;
       ceres::Solver::Summary summary;
       ceres::Solve(solver, &problem, &summary);
       result.iterations += static_cast<int>(summary.iterations.size()) - 1;

@@ -200,6 +200,7 @@ PoseFitResult PoseFitter::Fit(const std::vector<const SilhouetteView*>& views, c
     solver.num_threads = 1;
     solver.logging_type = ceres::SILENT;
     solver.function_tolerance = 1e-5;
+    if (!options_.bounds_line_search) solver.max_num_line_search_step_size_iterations = 0;
     ceres::Solver::Summary summary;
     ceres::Solve(solver, problem.get(), &summary);
     result.cost = summary.final_cost;

@@ -5,6 +5,8 @@
 #include <limits>
 #include <utility>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <ceres/jet.h>
 
 #include "core/camera.h"
@@ -73,11 +75,24 @@ void ApplyRobust(const Robust& robust, double* residual, double* jacobian, int n
   r = root * u;
 }
 
+// Each residual r̃ (D values) as evaluated: the model point it depends on and its derivative
+// with respect to that point, ã (D x 3), both after the robust loss.
+template <int D>
+using PointRows = Eigen::Matrix<double, D, 3, Eigen::RowMajor>;
+
+// One view's share of the normal equations: per model point, Σ ãᵀã and Σ ãᵀr̃ over the
+// residuals that depend on it; and Σ|r̃|².
+struct ViewNormal {
+  std::vector<Eigen::Matrix3d> information;
+  std::vector<Eigen::Vector3d> gradient;
+  double squared_norm = 0;
+};
+
 class SilhouetteCost : public ceres::CostFunction {
  public:
   SilhouetteCost(PointFunction function, std::vector<int> block_sizes, std::vector<const SilhouetteView*> views,
                  std::vector<std::vector<int>> matches, int num_points, const TrackerOptions& options,
-                 double coverage_loss_px)
+                 double coverage_loss_px, SilhouetteForm form)
       : function_(std::move(function)),
         block_sizes_(std::move(block_sizes)),
         n_(0),
@@ -89,7 +104,8 @@ class SilhouetteCost : public ceres::CostFunction {
         inside_loss_{Robust::kHuber, options.inside_loss_px * options.inside_weight},
         coverage_loss_{Robust::kCauchy, coverage_loss_px * options.coverage_weight},
         threads_(options.threads),
-        coverage_rows_(options.coverage_along_normal ? 1 : 2) {
+        coverage_rows_(options.coverage_along_normal ? 1 : 2),
+        form_(form) {
     for (int size : block_sizes_) {
       mutable_parameter_block_sizes()->push_back(size);
       n_ += size;
@@ -101,7 +117,8 @@ class SilhouetteCost : public ceres::CostFunction {
       rows += (inside_weight_ > 0 ? num_points_ : 0) +
               (coverage_weight_ > 0 ? coverage_rows_ * static_cast<int>(matches_[v].size()) : 0);
     }
-    set_num_residuals(rows);
+    num_rows_ = rows;
+    set_num_residuals(form_ == SilhouetteForm::kRows ? rows : n_ + 1);
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
@@ -114,97 +131,174 @@ class SilhouetteCost : public ceres::CostFunction {
     }
     bool need = false;
     for (size_t b = 0; jacobians != nullptr && b < block_sizes_.size(); ++b) need = need || jacobians[b] != nullptr;
-    // One block writes its Jacobian in place; several share a scratch one, split at the end.
-    const bool in_place = need && block_sizes_.size() == 1;
-    std::vector<double> scratch;
-    if (need && !in_place) scratch.resize(static_cast<size_t>(num_residuals()) * n_);
-    double* jacobian = in_place ? jacobians[0] : (need ? scratch.data() : nullptr);
     Eigen::Matrix3Xd points;
     Eigen::MatrixXd point_jacobian;
     function_(x, &points, need ? &point_jacobian : nullptr);
-    ParallelFor(static_cast<int>(views_.size()), threads_, [&](int v) {
-      EvaluateView(v, points, point_jacobian, residuals, jacobian);
-    });
-    if (need && !in_place) {
-      int column = 0;
-      for (size_t b = 0; b < block_sizes_.size(); ++b) {
-        if (jacobians[b] != nullptr) {
-          for (int row = 0; row < num_residuals(); ++row) {
-            std::copy_n(scratch.data() + static_cast<size_t>(row) * n_ + column, block_sizes_[b],
-                        jacobians[b] + static_cast<size_t>(row) * block_sizes_[b]);
-          }
-        }
-        column += block_sizes_[b];
-      }
+    if (form_ == SilhouetteForm::kRows) {
+      EvaluateRows(points, point_jacobian, need, residuals, jacobians);
+    } else {
+      EvaluateNormal(points, point_jacobian, need, residuals, jacobians);
     }
     return true;
   }
 
  private:
-  void EvaluateView(int v, const Eigen::Matrix3Xd& points, const Eigen::MatrixXd& point_jacobian, double* residuals,
-                    double* jacobian) const {
-    const SilhouetteView& view = *views_[v];
-    const Camera& camera = view.GetCamera();
-    const bool need = jacobian != nullptr;
-    // Every point's pixel, and d pixel / d parameters (2 x n) where needed.
-    const int num_points = static_cast<int>(points.cols());
-    std::vector<Eigen::Vector2d> pixels(num_points);
-    std::vector<char> visible(num_points);
-    Eigen::MatrixXd d_pixel;  // 2P x n
-    if (need) d_pixel.resize(2 * num_points, n_);
-    for (int i = 0; i < num_points; ++i) {
-      Eigen::Matrix<double, 2, 3> d_pixel_d_point;
-      visible[i] = ProjectWithJacobian(camera, rotations_[v], points.col(i), &pixels[i], need ? &d_pixel_d_point : nullptr);
-      if (!visible[i]) pixels[i] = Eigen::Vector2d(-1e4, -1e4);
-      if (need) {
-        if (visible[i]) {
-          // Coefficient-wise: a 2x3 by 3xn product is too small for Eigen's blocked kernel.
-          d_pixel.middleRows<2>(2 * i).noalias() = d_pixel_d_point.lazyProduct(point_jacobian.middleRows<3>(3 * i));
-        } else {
-          d_pixel.middleRows<2>(2 * i).setZero();
+  // Every residual row, and its Jacobian row when `need`.
+  void EvaluateRows(const Eigen::Matrix3Xd& points, const Eigen::MatrixXd& point_jacobian, bool need, double* residuals,
+                    double** jacobians) const {
+    // One block writes its Jacobian in place; several share a scratch one, split at the end.
+    const bool in_place = need && block_sizes_.size() == 1;
+    std::vector<double> scratch;
+    if (need && !in_place) scratch.resize(static_cast<size_t>(num_rows_) * n_);
+    double* jacobian = in_place ? jacobians[0] : (need ? scratch.data() : nullptr);
+    ParallelFor(static_cast<int>(views_.size()), threads_, [&](int v) {
+      int row = row_offsets_[v];
+      ForEachResidual(v, points, need, [&](int i, auto residual, const auto& rows) {
+        constexpr int D = decltype(residual)::RowsAtCompileTime;
+        Eigen::Map<Eigen::Matrix<double, D, 1>>(residuals + row) = residual;
+        if (need) {
+          using RowMajor = Eigen::Matrix<double, D, Eigen::Dynamic, Eigen::RowMajor>;
+          Eigen::Map<RowMajor>(jacobian + static_cast<size_t>(row) * n_, D, n_).noalias() =
+              rows.lazyProduct(point_jacobian.middleRows<3>(3 * i));
         }
+        row += D;
+      });
+    });
+    if (need && !in_place) SplitIntoBlocks(scratch.data(), num_rows_, jacobians);
+  }
+
+  // The same Gauss-Newton model in n + 1 rows (see SilhouetteForm::kNormal).
+  void EvaluateNormal(const Eigen::Matrix3Xd& points, const Eigen::MatrixXd& point_jacobian, bool need, double* residuals,
+                      double** jacobians) const {
+    std::vector<ViewNormal> shares(views_.size());
+    ParallelFor(static_cast<int>(views_.size()), threads_, [&](int v) {
+      ViewNormal& share = shares[v];
+      if (need) {
+        share.information.assign(num_points_, Eigen::Matrix3d::Zero());
+        share.gradient.assign(num_points_, Eigen::Vector3d::Zero());
+      }
+      ForEachResidual(v, points, need, [&](int i, auto residual, const auto& rows) {
+        share.squared_norm += residual.squaredNorm();
+        if (need) {
+          share.information[i].noalias() += rows.transpose() * rows;
+          share.gradient[i].noalias() += rows.transpose() * residual;
+        }
+      });
+    });
+    double squared_norm = 0;
+    for (const ViewNormal& share : shares) squared_norm += share.squared_norm;
+    Eigen::Map<Eigen::VectorXd> out(residuals, n_ + 1);
+    if (!need) {
+      out.setZero();
+      out[n_] = std::sqrt(squared_norm);
+      return;
+    }
+    // JᵀJ = Σ_i J_iᵀ M_i J_i, as CᵀC with C_i = √M_i J_i; Jᵀr̃ = Σ_i J_iᵀ g_i.
+    Eigen::MatrixXd root_jacobian(3 * num_points_, n_);
+    Eigen::VectorXd point_gradient(3 * num_points_);
+    for (int i = 0; i < num_points_; ++i) {
+      Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+      for (const ViewNormal& share : shares) {
+        information += share.information[i];
+        gradient += share.gradient[i];
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+      eigen.computeDirect(information);
+      const Eigen::Matrix3d root =
+          eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * eigen.eigenvectors().transpose();
+      root_jacobian.middleRows<3>(3 * i).noalias() = root.lazyProduct(point_jacobian.middleRows<3>(3 * i));
+      point_gradient.segment<3>(3 * i) = gradient;
+    }
+    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n_, n_);
+    normal.selfadjointView<Eigen::Lower>().rankUpdate(root_jacobian.transpose());
+    normal.triangularView<Eigen::StrictlyUpper>() = normal.transpose();
+    const Eigen::VectorXd gradient = point_jacobian.transpose() * point_gradient;
+    // JᵀJ = Pᵀ L D Lᵀ P: the rows R = √D Lᵀ P and z = √D⁻¹ L⁻¹ P Jᵀr̃ give RᵀR = JᵀJ, Rᵀz = Jᵀr̃.
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
+    const Eigen::VectorXd d = ldlt.vectorD();
+    const double floor = 1e-14 * std::max(1.0, d.cwiseAbs().maxCoeff());
+    Eigen::MatrixXd upper = ldlt.matrixU();
+    Eigen::MatrixXd square = Eigen::MatrixXd::Zero(n_ + 1, n_);
+    Eigen::VectorXd z = ldlt.transpositionsP() * gradient;
+    ldlt.matrixL().solveInPlace(z);
+    for (int j = 0; j < n_; ++j) {
+      if (d[j] > floor) {
+        square.row(j) = std::sqrt(d[j]) * upper.row(j);
+        z[j] /= std::sqrt(d[j]);
+      } else {
+        z[j] = 0;
       }
     }
-    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-    int row = row_offsets_[v];
-    if (inside_weight_ > 0) {
-      for (int i = 0; i < num_points; ++i, ++row) {
-        double dx = 0, dy = 0;
-        residuals[row] = inside_weight_ * view.OutsideDistance(pixels[i].x(), pixels[i].y(), &dx, &dy);
-        double* rows = nullptr;
-        if (need) {
-          rows = jacobian + static_cast<size_t>(row) * n_;
-          Eigen::Map<Eigen::RowVectorXd>(rows, n_) = inside_weight_ * (Eigen::RowVector2d(dx, dy) * d_pixel.middleRows<2>(2 * i));
+    const Eigen::PermutationMatrix<Eigen::Dynamic> permutation(ldlt.transpositionsP());
+    square.topRows(n_) = (square.topRows(n_) * permutation).eval();
+    out.head(n_) = z;
+    out[n_] = std::sqrt(std::max(0.0, squared_norm - z.squaredNorm()));  // the part no step can change
+    std::vector<double> row_major(static_cast<size_t>(n_ + 1) * n_);
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(row_major.data(), n_ + 1, n_) = square;
+    SplitIntoBlocks(row_major.data(), n_ + 1, jacobians);
+  }
+
+  // A row-major Jacobian of `rows` x n into the parameter blocks' Jacobians.
+  void SplitIntoBlocks(const double* joined, int rows, double** jacobians) const {
+    int column = 0;
+    for (size_t b = 0; b < block_sizes_.size(); ++b) {
+      if (jacobians[b] != nullptr) {
+        for (int row = 0; row < rows; ++row) {
+          std::copy_n(joined + static_cast<size_t>(row) * n_ + column, block_sizes_[b],
+                      jacobians[b] + static_cast<size_t>(row) * block_sizes_[b]);
         }
-        ApplyRobust<1>(inside_loss_, residuals + row, rows, n_);
+      }
+      column += block_sizes_[b];
+    }
+  }
+
+  // Calls emit(point, r̃, ã) for each residual of view v in row order: r̃ a D-vector, ã its
+  // derivative with respect to the point (D x 3, zero unless `need`).
+  template <typename Emit>
+  void ForEachResidual(int v, const Eigen::Matrix3Xd& points, bool need, Emit emit) const {
+    const SilhouetteView& view = *views_[v];
+    const Camera& camera = view.GetCamera();
+    const int num_points = static_cast<int>(points.cols());
+    std::vector<Eigen::Vector2d> pixels(num_points);
+    std::vector<Eigen::Matrix<double, 2, 3>> d_pixel(need ? num_points : 0);
+    for (int i = 0; i < num_points; ++i) {
+      Eigen::Matrix<double, 2, 3> d_pixel_d_point;
+      const bool visible = ProjectWithJacobian(camera, rotations_[v], points.col(i), &pixels[i], need ? &d_pixel_d_point : nullptr);
+      if (!visible) pixels[i] = Eigen::Vector2d(-1e4, -1e4);
+      if (need) d_pixel[i] = visible ? d_pixel_d_point : Eigen::Matrix<double, 2, 3>::Zero();
+    }
+    if (inside_weight_ > 0) {
+      for (int i = 0; i < num_points; ++i) {
+        double dx = 0, dy = 0;
+        Eigen::Matrix<double, 1, 1> residual(inside_weight_ * view.OutsideDistance(pixels[i].x(), pixels[i].y(), &dx, &dy));
+        PointRows<1> rows = PointRows<1>::Zero();
+        if (need) rows = inside_weight_ * (Eigen::RowVector2d(dx, dy) * d_pixel[i]);
+        ApplyRobust<1>(inside_loss_, residual.data(), need ? rows.data() : nullptr, 3);
+        emit(i, residual, rows);
       }
     }
     if (coverage_weight_ > 0) {
       const std::vector<Eigen::Vector2d>& samples = view.ContourSamples();
       const std::vector<Eigen::Vector2d>& normals = view.ContourNormals();
-      for (size_t k = 0; k < matches_[v].size(); ++k, row += coverage_rows_) {
+      for (size_t k = 0; k < matches_[v].size(); ++k) {
         const int i = matches_[v][k];
         if (coverage_rows_ == 1) {
           // Only across the outline: sliding along it costs nothing, so the sparse model points
           // do not bias the fit towards wherever they happen to lie.
           const Eigen::Vector2d& normal = normals[k];
-          residuals[row] = coverage_weight_ * normal.dot(pixels[i] - samples[k]);
-          double* rows = nullptr;
-          if (need) {
-            rows = jacobian + static_cast<size_t>(row) * n_;
-            Eigen::Map<Eigen::RowVectorXd>(rows, n_) = coverage_weight_ * (normal.transpose() * d_pixel.middleRows<2>(2 * i));
-          }
-          ApplyRobust<1>(coverage_loss_, residuals + row, rows, n_);
+          Eigen::Matrix<double, 1, 1> residual(coverage_weight_ * normal.dot(pixels[i] - samples[k]));
+          PointRows<1> rows = PointRows<1>::Zero();
+          if (need) rows = coverage_weight_ * (normal.transpose() * d_pixel[i]);
+          ApplyRobust<1>(coverage_loss_, residual.data(), need ? rows.data() : nullptr, 3);
+          emit(i, residual, rows);
           continue;
         }
-        residuals[row] = coverage_weight_ * (pixels[i].x() - samples[k].x());
-        residuals[row + 1] = coverage_weight_ * (pixels[i].y() - samples[k].y());
-        double* rows = nullptr;
-        if (need) {
-          rows = jacobian + static_cast<size_t>(row) * n_;
-          Eigen::Map<RowMajor>(rows, 2, n_) = coverage_weight_ * d_pixel.middleRows<2>(2 * i);
-        }
-        ApplyRobust<2>(coverage_loss_, residuals + row, rows, n_);
+        Eigen::Vector2d residual = coverage_weight_ * (pixels[i] - samples[k]);
+        PointRows<2> rows = PointRows<2>::Zero();
+        if (need) rows = coverage_weight_ * d_pixel[i];
+        ApplyRobust<2>(coverage_loss_, residual.data(), need ? rows.data() : nullptr, 3);
+        emit(i, residual, rows);
       }
     }
   }
@@ -219,6 +313,8 @@ class SilhouetteCost : public ceres::CostFunction {
   Robust inside_loss_, coverage_loss_;
   int threads_;
   int coverage_rows_;
+  SilhouetteForm form_;
+  int num_rows_ = 0;
   std::vector<int> row_offsets_;
   std::vector<Eigen::Matrix3d> rotations_;
 };
@@ -258,10 +354,10 @@ std::vector<std::vector<int>> Correspondences(const std::vector<const Silhouette
 ceres::CostFunction* MakeSilhouetteCost(PointFunction function, std::vector<int> block_sizes,
                                         const std::vector<const SilhouetteView*>& views, const Eigen::Matrix3Xd& points,
                                         const Eigen::Matrix3Xd& normals, const TrackerOptions& options,
-                                        double coverage_loss_px) {
+                                        double coverage_loss_px, SilhouetteForm form) {
   return new SilhouetteCost(std::move(function), std::move(block_sizes), views,
                             Correspondences(views, points, normals, options.coverage_outline_cosine),
-                            static_cast<int>(points.cols()), options, coverage_loss_px);
+                            static_cast<int>(points.cols()), options, coverage_loss_px, form);
 }
 
 }  // namespace mocap

@@ -9,7 +9,8 @@
 //
 // All of a parameter block's silhouette residuals are one Ceres residual block, so the points
 // and their Jacobian (3 x n per point, shared by every view) are computed once per evaluation
-// and the views are evaluated in parallel. The robust losses are applied inside it by
+// and the views are evaluated in parallel. By default the block hands Ceres its Gauss-Newton
+// model in n + 1 rows instead of one row per residual (SilhouetteForm::kNormal). The robust losses are applied inside it by
 // reparametrising each residual r as r̃ = √ρ(|r|²) · r/|r| (Jacobian by the chain rule), which
 // keeps the cost ½Σρ and its gradient exact.
 #pragma once
@@ -35,6 +36,18 @@ std::vector<std::vector<int>> Correspondences(const std::vector<const Silhouette
                                               const Eigen::Matrix3Xd& points, const Eigen::Matrix3Xd& normals,
                                               double outline_cosine);
 
+// How the block presents its residuals to Ceres.
+//   kRows   — one row per residual (about 1,000 per view): the textbook form, whose Jacobian is
+//             the derivative of its residuals (what gradient checks test).
+//   kNormal — the same least-squares model in n + 1 rows: with JᵀJ = RᵀR (R square) and
+//             z = R⁻ᵀ Jᵀr, the rows are [z; |r|² − |z|²]^½ with Jacobian [R; 0], so
+//             |z + Rδ|² + |r|² − |z|² = |r + Jδ|² for every step δ. Cost, gradient, JᵀJ and
+//             hence every Ceres step are those of kRows, but JᵀJ is formed per model point
+//             (Σ J_iᵀ M_i J_i, M_i the 3 x 3 sum over the point's residuals) instead of per row,
+//             and Ceres handles n + 1 rows instead of thousands. Its Jacobian is not the
+//             derivative of its residual vector (only of the cost).
+enum class SilhouetteForm { kRows, kNormal };
+
 // The residual block of both terms over parameter blocks of `block_sizes` whose points
 // `function` gives (it takes the blocks side by side, its Jacobian's columns in that order), for `views` (not owned: they must outlive it), with coverage correspondences taken at
 // `points` / `normals` (the points at the current parameters) and the coverage loss scale
@@ -42,6 +55,7 @@ std::vector<std::vector<int>> Correspondences(const std::vector<const Silhouette
 ceres::CostFunction* MakeSilhouetteCost(PointFunction function, std::vector<int> block_sizes,
                                         const std::vector<const SilhouetteView*>& views, const Eigen::Matrix3Xd& points,
                                         const Eigen::Matrix3Xd& normals, const TrackerOptions& options,
-                                        double coverage_loss_px);
+                                        double coverage_loss_px,
+                                        SilhouetteForm form = SilhouetteForm::kNormal);
 
 }  // namespace mocap

@@ -242,7 +242,7 @@ SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& o
       {"timings_ms_per_frame", {{"read", stats.read_ms}, {"solve", stats.solve_ms},
                                 {"silhouette_iou", stats.iou_ms}, {"write", stats.write_ms}}},
       {"after_window",
-       {{"about", "frames tracked one by one after the first window: the rate a live run keeps up"},
+       {{"about", "frames tracked one by one, outside the initial window and any re-initialisation's: the rate a live run keeps up"},
         {"frames", stats.single_frames},
         {"solve_ms_median", stats.single_solve_ms_median >= 0 ? nlohmann::json(stats.single_solve_ms_median)
                                                               : nlohmann::json(nullptr)}}},

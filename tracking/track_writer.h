@@ -33,7 +33,8 @@ struct SequenceTrackStats {
   double iou_ms = 0;     // per frame: model silhouettes for the IoU check
   double write_ms = 0;   // per frame: JSON
   // The tracking rate a live run keeps up: the median fitting time of the frames tracked one by
-  // one (after the first window), and how many there were; -1 / 0 without any.
+  // one (outside the initial window and any re-initialisation's window), and how many there
+  // were; -1 / 0 without any.
   double single_solve_ms_median = -1;
   int single_frames = 0;
   double seconds = 0;

@@ -65,6 +65,7 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("bend_prior_weight", &options.bend_prior_weight);
   reader.Read("max_iterations", &options.max_iterations);
   reader.Read("correspondence_rounds", &options.correspondence_rounds);
+  reader.Read("bounds_line_search", &options.bounds_line_search);
   reader.Read("heading_candidates", &options.heading_candidates);
   reader.Read("init_iterations", &options.init_iterations);
   reader.Read("init_stride_rad", &options.init_stride_rad);

@@ -47,6 +47,11 @@ struct TrackerOptions {
   // correspondences are refreshed between solves).
   int max_iterations = 10;
   int correspondence_rounds = 4;
+  // Ceres' projected line search after each step of a problem with bounds (the joint limits):
+  // it costs a cost and gradient evaluation per trial and ran 2–5 of them every iteration, which
+  // made a frame's fit 3–5 times slower (bench/tracker_bench). Off, a step that leaves the limits
+  // is projected onto them and judged by the trust region alone.
+  bool bounds_line_search = false;
   // Initialisation: headings tried about the world's up axis, and iterations per heading.
   int heading_candidates = 8;
   int init_iterations = 30;

@@ -20,6 +20,7 @@
 #include "model/retarget.h"
 #include "tracking/evaluation.h"
 #include "tracking/physics_options.h"
+#include "tracking/silhouette_terms.h"
 #include "tests/tracking/default_model.h"
 #include "tests/tracking/rendered_walk.h"
 
@@ -156,47 +157,62 @@ TEST(PoseFitterTest, PointJacobianMatchesFiniteDifferences) {
   EXPECT_LT(worst, 1e-6);
 }
 
-// The frame cost's gradient (inside and coverage terms through Ceres' robust losses) against
-// central differences, with the correspondences held fixed.
-TEST(PoseFitterTest, CostGradientMatchesFiniteDifferences) {
-  const BodyModel& model = DefaultModel();
-  const Rig& rig = DefaultRig();
+// Silhouettes of a slightly different pose than the parameters, so every term is active: dots
+// around the points of `truth` in a two-camera ring, and the parameters near it; a fitter of
+// 150 points and 60 contour samples a view.
+struct DottedScene {
   TrackerOptions options;
-  options.model_points = 150;
-  options.contour_samples = 60;
-  const PoseFitter fitter(model, rig, BodyShape::Mean(model), options);
+  std::unique_ptr<PoseFitter> fitter;
+  Eigen::VectorXd truth, parameters;
+  std::vector<SilhouetteView> views;
+  std::vector<const SilhouetteView*> pointers;
+};
+
+void MakeDottedScene(DottedScene* scene) {
+  const Rig& rig = DefaultRig();
+  scene->options.model_points = 150;
+  scene->options.contour_samples = 60;
+  scene->fitter = std::make_unique<PoseFitter>(DefaultModel(), rig, BodyShape::Mean(DefaultModel()), scene->options);
+  const PoseFitter& fitter = *scene->fitter;
   RingRigOptions ring;
   ring.num_cameras = 2;
   ring.width_px = 120;
   ring.height_px = 200;
   const Calibration cameras = RingRig(ring);
-  // Silhouettes of a slightly different pose, so every term is active.
-  Pose pose = Pose::Rest(model);
+  Pose pose = Pose::Rest(DefaultModel());
   pose.root_rotation_rad = Eigen::Vector3d(M_PI / 2, 0, 0);
   pose.root_translation_m = Eigen::Vector3d(0, 0, 1.0);
-  const Eigen::VectorXd truth = rig.FromPose(pose);
-  Eigen::VectorXd parameters = truth;
+  scene->truth = rig.FromPose(pose);
+  scene->parameters = scene->truth;
   std::mt19937 random(9);
   std::normal_distribution<double> normal(0, 0.05);
-  for (Eigen::Index i = 0; i < parameters.size(); ++i) parameters[i] += normal(random);
+  for (Eigen::Index i = 0; i < scene->parameters.size(); ++i) scene->parameters[i] += normal(random);
   Eigen::VectorXd lower, upper;
   rig.Bounds(&lower, &upper);
-  parameters = parameters.cwiseMax(lower + Eigen::VectorXd::Constant(lower.size(), 1e-3))
-                   .cwiseMin(upper - Eigen::VectorXd::Constant(upper.size(), 1e-3));
-  std::vector<SilhouetteView> views;
-  const Eigen::Matrix3Xd points = fitter.ModelPoints(truth);
+  scene->parameters = scene->parameters.cwiseMax(lower + Eigen::VectorXd::Constant(lower.size(), 1e-3))
+                          .cwiseMin(upper - Eigen::VectorXd::Constant(upper.size(), 1e-3));
+  const Eigen::Matrix3Xd points = fitter.ModelPoints(scene->truth);
+  scene->views.reserve(cameras.cameras.size());
   for (const Camera& camera : cameras.cameras) {
     cv::Mat mask(camera.intrinsics.height_px, camera.intrinsics.width_px, CV_8U, cv::Scalar(0));
     for (Eigen::Index i = 0; i < points.cols(); ++i) {
       const Eigen::Vector2d pixel = ProjectWorldPoint(camera, Eigen::Vector3d(points.col(i)));
       cv::circle(mask, cv::Point(static_cast<int>(pixel.x()), static_cast<int>(pixel.y())), 3, cv::Scalar(255), cv::FILLED);
     }
-    views.emplace_back(camera, mask, options.contour_samples);
+    scene->views.emplace_back(camera, mask, scene->options.contour_samples);
   }
-  std::vector<const SilhouetteView*> pointers;
-  for (const SilhouetteView& view : views) pointers.push_back(&view);
+  for (const SilhouetteView& view : scene->views) scene->pointers.push_back(&view);
+}
+
+// The frame cost's gradient (inside and coverage terms through Ceres' robust losses) against
+// central differences, with the correspondences held fixed.
+TEST(PoseFitterTest, CostGradientMatchesFiniteDifferences) {
+  DottedScene scene;
+  MakeDottedScene(&scene);
+  const PoseFitter& fitter = *scene.fitter;
+  const Eigen::VectorXd& parameters = scene.parameters;
   Eigen::VectorXd gradient;
-  const double cost = fitter.Cost(pointers, parameters, &gradient);
+  const double cost = fitter.Cost(scene.pointers, parameters, &gradient);
   ASSERT_GT(cost, 0);
   ASSERT_EQ(gradient.size(), parameters.size());
   double worst = 0, largest = 0;
@@ -205,13 +221,83 @@ TEST(PoseFitterTest, CostGradientMatchesFiniteDifferences) {
     Eigen::VectorXd plus = parameters, minus = parameters;
     plus[k] += step;
     minus[k] -= step;
-    const double numeric =
-        (fitter.Cost(pointers, plus, nullptr, &parameters) - fitter.Cost(pointers, minus, nullptr, &parameters)) / (2 * step);
+    const double numeric = (fitter.Cost(scene.pointers, plus, nullptr, &parameters) -
+                            fitter.Cost(scene.pointers, minus, nullptr, &parameters)) /
+                           (2 * step);
     worst = std::max(worst, std::abs(gradient[k] - numeric));
     largest = std::max(largest, std::abs(numeric));
   }
   EXPECT_GT(largest, 1.0);
   EXPECT_LT(worst, 1e-3 * largest);
+}
+
+// What a silhouette block gives Ceres: its cost ½|r|², gradient Jᵀr and Gauss-Newton matrix JᵀJ,
+// the blocks' Jacobians side by side.
+struct LeastSquaresModel {
+  double cost = 0;
+  Eigen::VectorXd gradient;
+  Eigen::MatrixXd normal;
+};
+
+LeastSquaresModel EvaluateBlock(const ceres::CostFunction& cost, const Eigen::VectorXd& parameters, int split) {
+  const int n = static_cast<int>(parameters.size());
+  std::vector<const double*> blocks = {parameters.data()};
+  if (split > 0) blocks.push_back(parameters.data() + split);
+  const int rows = cost.num_residuals();
+  Eigen::VectorXd residuals(rows);
+  std::vector<std::vector<double>> storage;
+  std::vector<double*> jacobians;
+  for (int size : cost.parameter_block_sizes()) {
+    storage.emplace_back(static_cast<size_t>(rows) * size);
+    jacobians.push_back(storage.back().data());
+  }
+  EXPECT_TRUE(cost.Evaluate(blocks.data(), residuals.data(), jacobians.data()));
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  Eigen::MatrixXd jacobian(rows, n);
+  int column = 0;
+  for (size_t b = 0; b < storage.size(); ++b) {
+    const int size = cost.parameter_block_sizes()[b];
+    jacobian.middleCols(column, size) = Eigen::Map<const RowMajor>(storage[b].data(), rows, size);
+    column += size;
+  }
+  LeastSquaresModel model{0.5 * residuals.squaredNorm(), jacobian.transpose() * residuals,
+                          jacobian.transpose() * jacobian};
+  Eigen::VectorXd alone(rows);
+  EXPECT_TRUE(cost.Evaluate(blocks.data(), alone.data(), nullptr));
+  EXPECT_NEAR(0.5 * alone.squaredNorm(), model.cost, 1e-9 * model.cost) << "the cost without Jacobians";
+  return model;
+}
+
+// The normal form (n + 1 rows) is the rows form's least-squares model: the same cost, gradient and
+// JᵀJ, with one parameter block and with two (a body fit's pose and body), in 2 x 100 fewer rows.
+TEST(SilhouetteCostTest, NormalFormKeepsTheRowsFormsModel) {
+  DottedScene scene;
+  MakeDottedScene(&scene);
+  const PoseFitter& fitter = *scene.fitter;
+  const TrackerOptions& options = scene.options;
+  const int n = DefaultRig().NumParameters();
+  Eigen::Matrix3Xd normals;
+  const Eigen::Matrix3Xd points = fitter.ModelPoints(scene.parameters, &normals);
+  const PointFunction function = [&fitter](const double* p, Eigen::Matrix3Xd* out, Eigen::MatrixXd* jacobian) {
+    fitter.PointsAndJacobian(p, out, jacobian);
+  };
+  for (int split : {0, 6}) {
+    const std::vector<int> sizes = split > 0 ? std::vector<int>{split, n - split} : std::vector<int>{n};
+    const std::unique_ptr<ceres::CostFunction> rows(MakeSilhouetteCost(
+        function, sizes, scene.pointers, points, normals, options, options.coverage_loss_px, SilhouetteForm::kRows));
+    const std::unique_ptr<ceres::CostFunction> normal(MakeSilhouetteCost(
+        function, sizes, scene.pointers, points, normals, options, options.coverage_loss_px, SilhouetteForm::kNormal));
+    EXPECT_EQ(normal->num_residuals(), n + 1);
+    EXPECT_GT(rows->num_residuals(), 2 * options.model_points);
+    const LeastSquaresModel expected = EvaluateBlock(*rows, scene.parameters, split);
+    const LeastSquaresModel actual = EvaluateBlock(*normal, scene.parameters, split);
+    ASSERT_GT(expected.cost, 0);
+    EXPECT_NEAR(actual.cost, expected.cost, 1e-9 * expected.cost) << "split " << split;
+    EXPECT_LT((actual.gradient - expected.gradient).cwiseAbs().maxCoeff(), 1e-8 * expected.gradient.cwiseAbs().maxCoeff())
+        << "split " << split;
+    EXPECT_LT((actual.normal - expected.normal).cwiseAbs().maxCoeff(), 1e-8 * expected.normal.cwiseAbs().maxCoeff())
+        << "split " << split;
+  }
 }
 
 // The joint prior: a residual on each twist-prior joint's turn about its bone and on each
