@@ -20,6 +20,10 @@ SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int co
   distance_ = OutsideDistanceTransform(mask_, /*margin_px=*/-1);
   if (!distance_.isContinuous()) distance_ = distance_.clone();
   grid_ = std::make_unique<ceres::Grid2D<float, 1>>(distance_.ptr<float>(), 0, mask.rows, 0, mask.cols);
+  // The bicubic lookup at (x, y) reads the 4 x 4 samples from (⌊x⌋ − 1, ⌊y⌋ − 1), the border
+  // repeated beyond the image; where all are 0 it is exactly 0 with a zero gradient.
+  const cv::Mat zero = distance_ == 0;
+  cv::erode(zero, flat_zero_, cv::Mat::ones(4, 4, CV_8U), cv::Point(1, 1), 1, cv::BORDER_REPLICATE);
   interpolator_ = std::make_unique<ceres::BiCubicInterpolator<ceres::Grid2D<float, 1>>>(*grid_);
 
   if (area_px_ == 0 || contour_samples <= 0) return;
@@ -49,7 +53,10 @@ double SilhouetteView::OutsideDistance(double x, double y, double* d_dx, double*
   const double max_x = mask_.cols - 1, max_y = mask_.rows - 1;
   const double clamped_x = std::clamp(x, 0.0, max_x), clamped_y = std::clamp(y, 0.0, max_y);
   double value = 0, d_row = 0, d_column = 0;
-  interpolator_->Evaluate(clamped_y, clamped_x, &value, &d_row, &d_column);
+  // Most model points fall well inside the silhouette: skip the interpolation there.
+  if (flat_zero_.at<uchar>(static_cast<int>(clamped_y), static_cast<int>(clamped_x)) == 0) {
+    interpolator_->Evaluate(clamped_y, clamped_x, &value, &d_row, &d_column);
+  }
   // Inside the image the interpolated field's gradient (zero where it is clamped at 0); beyond
   // it, the gradient of the distance to the border.
   double gx = clamped_x == x ? d_column : 0, gy = clamped_y == y ? d_row : 0;

@@ -38,6 +38,7 @@ class SilhouetteView {
   cv::Mat mask_;
   int area_px_ = 0;
   cv::Mat distance_;  // CV_32F, continuous, the camera's size
+  cv::Mat flat_zero_;  // CV_8U: 255 where the lookup's 4 x 4 samples are all 0
   std::unique_ptr<ceres::Grid2D<float, 1>> grid_;
   std::unique_ptr<ceres::BiCubicInterpolator<ceres::Grid2D<float, 1>>> interpolator_;
   std::vector<Eigen::Vector2d> samples_;

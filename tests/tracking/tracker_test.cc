@@ -7,6 +7,7 @@
 #include <random>
 
 #include <ceres/ceres.h>
+#include <ceres/cubic_interpolation.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -15,6 +16,7 @@
 #include "capture/camera_rig.h"
 #include "capture/sequence.h"
 #include "capture/sequence_render.h"
+#include "capture/silhouette.h"
 #include "model/model_io.h"
 #include "model/pose_io.h"
 #include "model/retarget.h"
@@ -353,6 +355,40 @@ TEST(SilhouetteViewTest, OutsideDistanceAndItsGradient) {
 }
 
 // A rendered walk seen by six cameras, tracked from nothing: the person is found and followed.
+// Inside the silhouette the lookup skips the interpolation where its 4 x 4 samples are all 0:
+// everywhere, on and beyond the image's border too, it gives exactly the interpolated value and
+// gradient of the distance field.
+TEST(SilhouetteViewTest, LookupSkipsOnlyWhereTheInterpolationIsZero) {
+  Camera camera;
+  camera.intrinsics.fx = camera.intrinsics.fy = 100;
+  camera.intrinsics.cx = 29.5;
+  camera.intrinsics.cy = 19.5;
+  camera.intrinsics.width_px = 60;
+  camera.intrinsics.height_px = 40;
+  cv::Mat mask(40, 60, CV_8U, cv::Scalar(0));
+  cv::circle(mask, cv::Point(30, 20), 12, cv::Scalar(255), cv::FILLED);
+  cv::rectangle(mask, cv::Point(0, 0), cv::Point(9, 14), cv::Scalar(255), cv::FILLED);  // touches two borders
+  const SilhouetteView view(camera, mask, 20);
+  const cv::Mat distance = OutsideDistanceTransform(mask > 127, -1);
+  const ceres::Grid2D<float, 1> grid(distance.ptr<float>(), 0, distance.rows, 0, distance.cols);
+  const ceres::BiCubicInterpolator<ceres::Grid2D<float, 1>> interpolator(grid);
+  int zero = 0;
+  for (double y = 0; y <= 39; y += 0.37) {
+    for (double x = 0; x <= 59; x += 0.37) {
+      double expected = 0, d_row = 0, d_column = 0, dx = 0, dy = 0;
+      interpolator.Evaluate(y, x, &expected, &d_row, &d_column);
+      const double value = view.OutsideDistance(x, y, &dx, &dy);
+      ASSERT_EQ(value, std::max(0.0, expected)) << x << ", " << y;
+      if (expected >= 0) {
+        ASSERT_EQ(dx, d_column) << x << ", " << y;
+        ASSERT_EQ(dy, d_row) << x << ", " << y;
+      }
+      zero += value == 0;
+    }
+  }
+  EXPECT_GT(zero, 1000) << "points inside, where the lookup is skipped";
+}
+
 TEST(TrackerTest, FollowsARenderedWalkFromTheSilhouettesAlone) {
   const BodyModel& model = DefaultModel();
   const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_test_" + std::to_string(::getpid()));
