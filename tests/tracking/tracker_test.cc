@@ -328,13 +328,19 @@ TEST(PoseFitterTest, JointPriorHoldsTheRigsTwistAndBendJoints) {
   }
 }
 
-TEST(SilhouetteViewTest, OutsideDistanceAndItsGradient) {
+// A pinhole camera of the given size, centred.
+Camera SmallCamera(int width_px, int height_px) {
   Camera camera;
   camera.intrinsics.fx = camera.intrinsics.fy = 100;
-  camera.intrinsics.cx = 49.5;
-  camera.intrinsics.cy = 39.5;
-  camera.intrinsics.width_px = 100;
-  camera.intrinsics.height_px = 80;
+  camera.intrinsics.cx = 0.5 * (width_px - 1);
+  camera.intrinsics.cy = 0.5 * (height_px - 1);
+  camera.intrinsics.width_px = width_px;
+  camera.intrinsics.height_px = height_px;
+  return camera;
+}
+
+TEST(SilhouetteViewTest, OutsideDistanceAndItsGradient) {
+  const Camera camera = SmallCamera(100, 80);
   cv::Mat mask(80, 100, CV_8U, cv::Scalar(0));
   cv::circle(mask, cv::Point(50, 40), 15, cv::Scalar(255), cv::FILLED);
   const SilhouetteView view(camera, mask, 40);
@@ -359,12 +365,7 @@ TEST(SilhouetteViewTest, OutsideDistanceAndItsGradient) {
 // everywhere, on and beyond the image's border too, it gives exactly the interpolated value and
 // gradient of the distance field.
 TEST(SilhouetteViewTest, LookupSkipsOnlyWhereTheInterpolationIsZero) {
-  Camera camera;
-  camera.intrinsics.fx = camera.intrinsics.fy = 100;
-  camera.intrinsics.cx = 29.5;
-  camera.intrinsics.cy = 19.5;
-  camera.intrinsics.width_px = 60;
-  camera.intrinsics.height_px = 40;
+  const Camera camera = SmallCamera(60, 40);
   cv::Mat mask(40, 60, CV_8U, cv::Scalar(0));
   cv::circle(mask, cv::Point(30, 20), 12, cv::Scalar(255), cv::FILLED);
   cv::rectangle(mask, cv::Point(0, 0), cv::Point(9, 14), cv::Scalar(255), cv::FILLED);  // touches two borders
