@@ -87,9 +87,35 @@ PoseFitter::PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& 
     const Eigen::Vector3d normal = vertex_normals.col(point_vertices_[i]);
     point_normals_.col(column) = normal.norm() > 0 ? Eigen::Vector3d(normal.normalized()) : Eigen::Vector3d::UnitZ();
   }
+  // The rotation parameters (the root's, then each joint's) and, per bone, those that move it:
+  // the root's and those of the joints from the root down to the bone itself.
+  const KinematicTree& tree = model.Tree();
+  for (int c = 0; c < 3; ++c) rotation_parameters_.push_back({3 + c, tree.Root(), c});
+  for (int bone = 0; bone < model.NumBones(); ++bone) {
+    const int offset = rig.ParameterOffset(bone);
+    if (offset < 0 || bone == tree.Root()) continue;  // the kinematics ignore the root's own entry
+    if (rig.Joint(bone).type == JointType::kBall) {
+      for (int c = 0; c < 3; ++c) rotation_parameters_.push_back({offset + c, bone, c});
+    } else {
+      rotation_parameters_.push_back({offset, bone, -1});
+    }
+  }
+  movers_.resize(model.NumBones());
+  for (int bone = 0; bone < model.NumBones(); ++bone) {
+    for (size_t r = 0; r < rotation_parameters_.size(); ++r) {
+      for (int above = bone; above >= 0; above = tree.Parent(above)) {
+        if (above == rotation_parameters_[r].bone) {
+          movers_[bone].push_back(static_cast<int>(r));
+          break;
+        }
+      }
+    }
+  }
 }
 
-void PoseFitter::SkinningTransformsAt(const double* parameters, Matrix34* transforms) const {
+void PoseFitter::SkinningTransformsAt(const double* parameters, Matrix34* transforms,
+                                      std::vector<RigidTransformd>* world_from_bone_out,
+                                      std::vector<double>* rotations_out) const {
   const int num_bones = model_.NumBones();
   double root_translation[3], root_rotation[3];
   std::vector<double> rotations(3 * num_bones);
@@ -97,7 +123,28 @@ void PoseFitter::SkinningTransformsAt(const double* parameters, Matrix34* transf
   std::vector<RigidTransformd> world_from_bone(num_bones);
   ForwardKinematics(model_, rest_.data(), root_translation, root_rotation, rotations.data(), world_from_bone.data());
   SkinningTransforms(model_, rest_.data(), world_from_bone.data(), transforms);
+  if (world_from_bone_out != nullptr) *world_from_bone_out = std::move(world_from_bone);
+  if (rotations_out != nullptr) {
+    // The root's entry of the expanded rotations is ignored by the kinematics; it carries the
+    // root rotation here.
+    std::copy_n(root_rotation, 3, rotations.begin() + 3 * model_.Tree().Root());
+    *rotations_out = std::move(rotations);
+  }
 }
+
+namespace {
+
+// The left Jacobian of SO(3) at axis-angle θ: d exp(θ) = (J dθ)^ exp(θ).
+Eigen::Matrix3d LeftJacobian(const Eigen::Vector3d& theta) {
+  const double angle = theta.norm();
+  Eigen::Matrix3d hat;
+  hat << 0, -theta.z(), theta.y(), theta.z(), 0, -theta.x(), -theta.y(), theta.x(), 0;
+  if (angle < 1e-6) return Eigen::Matrix3d::Identity() + 0.5 * hat + hat * hat / 6.0;
+  const double angle2 = angle * angle;
+  return Eigen::Matrix3d::Identity() + (1 - std::cos(angle)) / angle2 * hat + (angle - std::sin(angle)) / (angle2 * angle) * hat * hat;
+}
+
+}  // namespace
 
 void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* points, Eigen::MatrixXd* jacobian) const {
   const int num_bones = model_.NumBones();
@@ -105,42 +152,47 @@ void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* p
   const BodyModelData& data = model_.Data();
   const Eigen::Index num_points = point_templates_.cols();
   std::vector<Matrix34> transforms(num_bones);
-  SkinningTransformsAt(parameters, transforms.data());
+  std::vector<RigidTransformd> world_from_bone;
+  std::vector<double> rotations;
+  SkinningTransformsAt(parameters, transforms.data(), jacobian != nullptr ? &world_from_bone : nullptr,
+                       jacobian != nullptr ? &rotations : nullptr);
   points->resize(3, num_points);
   for (Eigen::Index i = 0; i < num_points; ++i) {
     points->col(i) = SkinVertex(model_, point_vertices_[i], Eigen::Vector3d(point_templates_.col(i)), transforms.data());
   }
   if (jacobian == nullptr) return;
-  // d A_b / d p_k for every bone, by central differences of forward kinematics; a parameter
-  // moves only the bones below its joint.
-  std::vector<double> shifted(parameters, parameters + n);
-  std::vector<Matrix34> plus(num_bones), minus(num_bones);
-  // Per bone, the parameters that move it and d A_b / d p_k for each.
-  struct Mover {
-    int parameter;
-    Matrix34 derivative;
-  };
-  std::vector<std::vector<Mover>> movers(num_bones);
-  for (int k = 0; k < n; ++k) {
-    const double step = 1e-6 * std::max(1.0, std::abs(parameters[k]));
-    shifted[k] = parameters[k] + step;
-    SkinningTransformsAt(shifted.data(), plus.data());
-    shifted[k] = parameters[k] - step;
-    SkinningTransformsAt(shifted.data(), minus.data());
-    shifted[k] = parameters[k];
-    for (int b = 0; b < num_bones; ++b) {
-      const Matrix34 derivative = (plus[b] - minus[b]) / (2 * step);
-      if (derivative.cwiseAbs().maxCoeff() > 0) movers[b].push_back({k, derivative});
+  // A rotation parameter of joint j turns every bone below j about j's origin c_j with angular
+  // velocity ω (world): d y = ω × (y − c_j) for a point y moved by such a bone. With the joint
+  // frame G_j = rot(W_j) R_jᵀ (the parent's frame and the rest offset), ω = G_j J(θ_j) e for a
+  // ball's component e and ω = G_j a for a hinge about a (J: the left Jacobian of exp).
+  const int root = model_.Tree().Root();
+  std::vector<Eigen::Vector3d> omega(rotation_parameters_.size()), centre(rotation_parameters_.size());
+  for (size_t r = 0; r < rotation_parameters_.size(); ++r) {
+    const RotationParameter& parameter = rotation_parameters_[r];
+    const Eigen::Vector3d theta = Eigen::Map<const Eigen::Vector3d>(rotations.data() + 3 * parameter.bone);
+    const Eigen::Vector3d local = parameter.component < 0 ? rig_.Joint(parameter.bone).hinge_axis
+                                                          : Eigen::Vector3d(LeftJacobian(theta).col(parameter.component));
+    if (parameter.bone == root) {
+      omega[r] = local;  // the root turns in the world frame about world_from_model's origin
+      centre[r] = (world_from_bone[root] * rest_[root].Inverse()).translation;
+    } else {
+      const RigidTransformd& joint = world_from_bone[parameter.bone];
+      omega[r] = joint.rotation * (AxisAngleToQuaternion(theta).conjugate() * local);
+      centre[r] = joint.translation;
     }
   }
   jacobian->setZero(3 * num_points, n);
   for (Eigen::Index i = 0; i < num_points; ++i) {
     const int vertex = point_vertices_[i];
     const Eigen::Vector4d homogeneous = point_templates_.col(i).homogeneous();
+    auto rows = jacobian->middleRows<3>(3 * i);
     for (int w = data.weight_offsets[vertex]; w < data.weight_offsets[vertex + 1]; ++w) {
       const double weight = data.weight_values[w];
-      for (const Mover& mover : movers[data.weight_bones[w]]) {
-        jacobian->block<3, 1>(3 * i, mover.parameter).noalias() += weight * (mover.derivative * homogeneous);
+      const int bone = data.weight_bones[w];
+      const Eigen::Vector3d moved = transforms[bone] * homogeneous;
+      rows.leftCols<3>().diagonal().array() += weight;  // the root translation
+      for (int r : movers_[bone]) {
+        rows.col(rotation_parameters_[r].parameter).noalias() += weight * omega[r].cross(moved - centre[r]);
       }
     }
   }
@@ -151,7 +203,7 @@ Eigen::Matrix3Xd PoseFitter::ModelPoints(const Eigen::VectorXd& parameters, Eige
   PointsAndJacobian(parameters.data(), &points, nullptr);
   if (normals != nullptr) {
     std::vector<Matrix34> transforms(model_.NumBones());
-    SkinningTransformsAt(parameters.data(), transforms.data());
+    SkinningTransformsAt(parameters.data(), transforms.data(), nullptr, nullptr);
     const BodyModelData& data = model_.Data();
     normals->resize(3, points.cols());
     for (Eigen::Index i = 0; i < points.cols(); ++i) {

@@ -72,7 +72,17 @@ class PoseFitter {
   void PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* points, Eigen::MatrixXd* jacobian) const;
 
  private:
-  void SkinningTransformsAt(const double* parameters, Eigen::Matrix<double, 3, 4>* transforms) const;
+  // The skinning transforms at `parameters`; also the bones' world transforms and the expanded
+  // rotations (3 per bone, the root's entry the root rotation) where the pointers are not null.
+  void SkinningTransformsAt(const double* parameters, Eigen::Matrix<double, 3, 4>* transforms,
+                            std::vector<RigidTransformd>* world_from_bone, std::vector<double>* rotations) const;
+
+  // A parameter that turns a bone: a ball's axis-angle component (0–2) or a hinge's angle (-1).
+  struct RotationParameter {
+    int parameter;
+    int bone;
+    int component;
+  };
 
   const BodyModel& model_;
   const Rig& rig_;
@@ -82,6 +92,8 @@ class PoseFitter {
   std::vector<int> point_vertices_;
   Eigen::Matrix3Xd point_templates_;  // template positions of the sampled vertices
   Eigen::Matrix3Xd point_normals_;    // their normals on the template
+  std::vector<RotationParameter> rotation_parameters_;
+  std::vector<std::vector<int>> movers_;  // per bone, the rotation parameters (indices) that move it
 };
 
 }  // namespace mocap
