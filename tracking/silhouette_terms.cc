@@ -6,7 +6,6 @@
 #include <utility>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <ceres/jet.h>
 
 #include "core/camera.h"
@@ -193,27 +192,36 @@ class SilhouetteCost : public ceres::CostFunction {
       out[n_] = std::sqrt(squared_norm);
       return;
     }
-    // JᵀJ = Σ_i J_iᵀ M_i J_i, as CᵀC with C_i = √M_i J_i; Jᵀr̃ = Σ_i J_iᵀ g_i.
-    Eigen::MatrixXd root_jacobian(3 * num_points_, n_);
-    Eigen::VectorXd point_gradient(3 * num_points_);
+    // JᵀJ = Σ_i J_iᵀ M_i J_i and Jᵀr̃ = Σ_i J_iᵀ g_i over the points with residuals that move
+    // (M_i ≠ 0; a point deep inside every silhouette has none) and each point's non-zero columns
+    // (the parameters that move it: a leg's point is not moved by an arm's joints).
+    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n_, n_);
+    Eigen::VectorXd gradient = Eigen::VectorXd::Zero(n_);
+    std::vector<int> columns(n_);
+    Eigen::Matrix<double, 3, Eigen::Dynamic> moved(3, n_), weighted(3, n_);
     for (int i = 0; i < num_points_; ++i) {
       Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
-      Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+      Eigen::Vector3d point_gradient = Eigen::Vector3d::Zero();
       for (const ViewNormal& share : shares) {
         information += share.information[i];
-        gradient += share.gradient[i];
+        point_gradient += share.gradient[i];
       }
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
-      eigen.computeDirect(information);
-      const Eigen::Matrix3d root =
-          eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * eigen.eigenvectors().transpose();
-      root_jacobian.middleRows<3>(3 * i).noalias() = root.lazyProduct(point_jacobian.middleRows<3>(3 * i));
-      point_gradient.segment<3>(3 * i) = gradient;
+      if (information.isZero(0.0) && point_gradient.isZero(0.0)) continue;
+      const auto rows = point_jacobian.middleRows<3>(3 * i);
+      int m = 0;
+      for (int c = 0; c < n_; ++c) {
+        if (rows(0, c) != 0 || rows(1, c) != 0 || rows(2, c) != 0) {
+          columns[m] = c;
+          moved.col(m++) = rows.col(c);
+        }
+      }
+      weighted.leftCols(m).noalias() = information * moved.leftCols(m);
+      for (int b = 0; b < m; ++b) {
+        gradient[columns[b]] += moved.col(b).dot(point_gradient);
+        for (int a = b; a < m; ++a) normal(columns[a], columns[b]) += moved.col(a).dot(weighted.col(b));
+      }
     }
-    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n_, n_);
-    normal.selfadjointView<Eigen::Lower>().rankUpdate(root_jacobian.transpose());
     normal.triangularView<Eigen::StrictlyUpper>() = normal.transpose();
-    const Eigen::VectorXd gradient = point_jacobian.transpose() * point_gradient;
     // JᵀJ = Pᵀ L D Lᵀ P: the rows R = √D Lᵀ P and z = √D⁻¹ L⁻¹ P Jᵀr̃ give RᵀR = JᵀJ, Rᵀz = Jᵀr̃.
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
     const Eigen::VectorXd d = ldlt.vectorD();
