@@ -269,19 +269,29 @@ class SilhouetteCost : public ceres::CostFunction {
     const Camera& camera = view.GetCamera();
     const int num_points = static_cast<int>(points.cols());
     std::vector<Eigen::Vector2d> pixels(num_points);
-    std::vector<Eigen::Matrix<double, 2, 3>> d_pixel(need ? num_points : 0);
+    std::vector<char> visible(num_points);
     for (int i = 0; i < num_points; ++i) {
-      Eigen::Matrix<double, 2, 3> d_pixel_d_point;
-      const bool visible = ProjectWithJacobian(camera, rotations_[v], points.col(i), &pixels[i], need ? &d_pixel_d_point : nullptr);
-      if (!visible) pixels[i] = Eigen::Vector2d(-1e4, -1e4);
-      if (need) d_pixel[i] = visible ? d_pixel_d_point : Eigen::Matrix<double, 2, 3>::Zero();
+      visible[i] = ProjectWithJacobian(camera, rotations_[v], points.col(i), &pixels[i], nullptr);
+      if (!visible[i]) pixels[i] = Eigen::Vector2d(-1e4, -1e4);
     }
+    // d pixel / d point, computed only for the points whose residuals have a gradient (a point
+    // deep inside the silhouette has none, unless a contour sample is matched to it).
+    std::vector<Eigen::Matrix<double, 2, 3>> d_pixel(need ? num_points : 0);
+    std::vector<char> have(need ? num_points : 0, 0);
+    const auto d_pixel_of = [&](int i) -> const Eigen::Matrix<double, 2, 3>& {
+      if (!have[i]) {
+        Eigen::Vector2d pixel;
+        if (!visible[i] || !ProjectWithJacobian(camera, rotations_[v], points.col(i), &pixel, &d_pixel[i])) d_pixel[i].setZero();
+        have[i] = 1;
+      }
+      return d_pixel[i];
+    };
     if (inside_weight_ > 0) {
       for (int i = 0; i < num_points; ++i) {
         double dx = 0, dy = 0;
         Eigen::Matrix<double, 1, 1> residual(inside_weight_ * view.OutsideDistance(pixels[i].x(), pixels[i].y(), &dx, &dy));
         PointRows<1> rows = PointRows<1>::Zero();
-        if (need) rows = inside_weight_ * (Eigen::RowVector2d(dx, dy) * d_pixel[i]);
+        if (need && (dx != 0 || dy != 0)) rows = inside_weight_ * (Eigen::RowVector2d(dx, dy) * d_pixel_of(i));
         ApplyRobust<1>(inside_loss_, residual.data(), need ? rows.data() : nullptr, 3);
         emit(i, residual, rows);
       }
@@ -297,14 +307,14 @@ class SilhouetteCost : public ceres::CostFunction {
           const Eigen::Vector2d& normal = normals[k];
           Eigen::Matrix<double, 1, 1> residual(coverage_weight_ * normal.dot(pixels[i] - samples[k]));
           PointRows<1> rows = PointRows<1>::Zero();
-          if (need) rows = coverage_weight_ * (normal.transpose() * d_pixel[i]);
+          if (need) rows = coverage_weight_ * (normal.transpose() * d_pixel_of(i));
           ApplyRobust<1>(coverage_loss_, residual.data(), need ? rows.data() : nullptr, 3);
           emit(i, residual, rows);
           continue;
         }
         Eigen::Vector2d residual = coverage_weight_ * (pixels[i] - samples[k]);
         PointRows<2> rows = PointRows<2>::Zero();
-        if (need) rows = coverage_weight_ * d_pixel[i];
+        if (need) rows = coverage_weight_ * d_pixel_of(i);
         ApplyRobust<2>(coverage_loss_, residual.data(), need ? rows.data() : nullptr, 3);
         emit(i, residual, rows);
       }
