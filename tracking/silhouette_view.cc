@@ -9,7 +9,6 @@
 #include "capture/silhouette.h"
 
 namespace mocap {
-
 SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int contour_samples) : camera_(camera) {
   if (mask.type() != CV_8U || mask.cols != camera.intrinsics.width_px || mask.rows != camera.intrinsics.height_px) {
     throw std::invalid_argument("SilhouetteView: the mask must be CV_8U at the camera's size");
@@ -54,14 +53,31 @@ double SilhouetteView::OutsideDistance(double x, double y, double* d_dx, double*
   const double clamped_x = std::clamp(x, 0.0, max_x), clamped_y = std::clamp(y, 0.0, max_y);
   double value = 0, d_row = 0, d_column = 0;
   // Most model points fall well inside the silhouette: skip the interpolation there.
-  if (flat_zero_.at<uchar>(static_cast<int>(clamped_y), static_cast<int>(clamped_x)) == 0) {
-    interpolator_->Evaluate(clamped_y, clamped_x, &value, &d_row, &d_column);
+  const int row = static_cast<int>(clamped_y), column = static_cast<int>(clamped_x);
+  if (flat_zero_.at<uchar>(row, column) != 0) {
+    // 0 with a zero gradient
+  } else if (row >= 1 && row + 2 < distance_.rows && column >= 1 && column + 2 < distance_.cols) {
+    // Ceres' bicubic interpolation (its splines, in its order) with the 4 x 4 samples read
+    // straight from the image instead of through the grid's clamped lookups.
+    using Scalar = Eigen::Matrix<double, 1, 1>;
+    const float* samples = distance_.ptr<float>(row - 1) + (column - 1);
+    const double along = clamped_x - column;
+    Scalar f[4], d_along[4];
+    for (int k = 0; k < 4; ++k, samples += distance_.cols) {
+      ceres::CubicHermiteSpline<1>(Scalar(samples[0]), Scalar(samples[1]), Scalar(samples[2]), Scalar(samples[3]), along,
+                                   f[k].data(), d_along[k].data());
+    }
+    const double down = clamped_y - row;
+    ceres::CubicHermiteSpline<1>(f[0], f[1], f[2], f[3], down, &value, &d_row);
+    ceres::CubicHermiteSpline<1>(d_along[0], d_along[1], d_along[2], d_along[3], down, &d_column, nullptr);
+  } else {
+    interpolator_->Evaluate(clamped_y, clamped_x, &value, &d_row, &d_column);  // the border repeated
   }
   // Inside the image the interpolated field's gradient (zero where it is clamped at 0); beyond
   // it, the gradient of the distance to the border.
   double gx = clamped_x == x ? d_column : 0, gy = clamped_y == y ? d_row : 0;
   if (value < 0) value = 0, gx = clamped_x == x ? 0 : gx, gy = clamped_y == y ? 0 : gy;
-  const double ex = x - clamped_x, ey = y - clamped_y, beyond = std::hypot(ex, ey);
+  const double ex = x - clamped_x, ey = y - clamped_y, beyond = ex == 0 && ey == 0 ? 0.0 : std::hypot(ex, ey);
   if (beyond > 0) {
     gx += ex / beyond;
     gy += ey / beyond;
