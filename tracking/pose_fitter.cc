@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <stdexcept>
+#include <utility>
 
 #include <ceres/ceres.h>
 
@@ -66,6 +68,17 @@ PoseFitter::PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& 
   RestSkeleton(model, shape_.bone_lengths_m.data(), rest_.data());
   const int step = std::max(1, model.NumVertices() / options.model_points);
   for (int v = 0; v < model.NumVertices(); v += step) point_vertices_.push_back(v);
+  // Points moved by the same bones side by side: they share their Jacobian's non-zero columns,
+  // which the silhouette block's normal equations sum over once per run of such points.
+  const BodyModelData& data = model.Data();
+  std::vector<std::pair<std::vector<int>, int>> by_bones;
+  for (int v : point_vertices_) {
+    std::vector<int> bones(data.weight_bones.begin() + data.weight_offsets[v], data.weight_bones.begin() + data.weight_offsets[v + 1]);
+    std::sort(bones.begin(), bones.end());
+    by_bones.emplace_back(std::move(bones), v);
+  }
+  std::sort(by_bones.begin(), by_bones.end());
+  for (size_t i = 0; i < by_bones.size(); ++i) point_vertices_[i] = by_bones[i].second;
   // The template of every vertex (for normals), then the sampled ones.
   Eigen::Matrix3Xd template_m(3, model.NumVertices());
   for (int v = 0; v < model.NumVertices(); ++v) {
@@ -100,16 +113,42 @@ PoseFitter::PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& 
       rotation_parameters_.push_back({offset, bone, -1});
     }
   }
-  movers_.resize(model.NumBones());
+  // Per bone, the rotation parameters that move it; per point, those that move any of its bones.
+  std::vector<std::vector<int>> movers(model.NumBones());
   for (int bone = 0; bone < model.NumBones(); ++bone) {
     for (size_t r = 0; r < rotation_parameters_.size(); ++r) {
       for (int above = bone; above >= 0; above = tree.Parent(above)) {
         if (above == rotation_parameters_[r].bone) {
-          movers_[bone].push_back(static_cast<int>(r));
+          movers[bone].push_back(static_cast<int>(r));
           break;
         }
       }
     }
+  }
+  if (model.MaxWeightsPerVertex() > 64) {
+    throw std::invalid_argument("PoseFitter: more than 64 skinning weights on a vertex");
+  }
+  mover_offsets_.push_back(0);
+  for (int vertex : point_vertices_) {
+    const int begin = data.weight_offsets[vertex], end = data.weight_offsets[vertex + 1];
+    double total = 0;
+    for (int w = begin; w < end; ++w) total += data.weight_values[w];
+    point_weights_.push_back(total);
+    std::vector<PointMover> point(rotation_parameters_.size(), PointMover{-1, 0, 0.0});
+    for (int w = begin; w < end; ++w) {
+      for (int r : movers[data.weight_bones[w]]) {
+        point[r].parameter = r;
+        point[r].entries |= uint64_t{1} << (w - begin);
+        point[r].weight += data.weight_values[w];
+      }
+    }
+    const uint64_t all = end - begin == 64 ? ~uint64_t{0} : (uint64_t{1} << (end - begin)) - 1;
+    for (PointMover& mover : point) {
+      if (mover.parameter < 0) continue;
+      if (mover.entries == all) mover.weight = total;
+      point_movers_.push_back(mover);
+    }
+    mover_offsets_.push_back(static_cast<int>(point_movers_.size()));
   }
 }
 
@@ -182,18 +221,33 @@ void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* p
     }
   }
   jacobian->setZero(3 * num_points, n);
+  std::vector<Eigen::Vector3d> moved(model_.MaxWeightsPerVertex());
   for (Eigen::Index i = 0; i < num_points; ++i) {
     const int vertex = point_vertices_[i];
-    const Eigen::Vector4d homogeneous = point_templates_.col(i).homogeneous();
+    const int begin = data.weight_offsets[vertex], end = data.weight_offsets[vertex + 1];
+    const uint64_t all = end - begin == 64 ? ~uint64_t{0} : (uint64_t{1} << (end - begin)) - 1;
+    const Eigen::Vector3d point = points->col(i);
+    bool have_moved = false;
     auto rows = jacobian->middleRows<3>(3 * i);
-    for (int w = data.weight_offsets[vertex]; w < data.weight_offsets[vertex + 1]; ++w) {
-      const double weight = data.weight_values[w];
-      const int bone = data.weight_bones[w];
-      const Eigen::Vector3d moved = transforms[bone] * homogeneous;
-      rows.leftCols<3>().diagonal().array() += weight;  // the root translation
-      for (int r : movers_[bone]) {
-        rows.col(rotation_parameters_[r].parameter).noalias() += weight * omega[r].cross(moved - centre[r]);
+    rows.leftCols<3>().diagonal().setConstant(point_weights_[i]);  // the root translation
+    // Through every entry, the point turns as a whole: ω × (y − w c); through some, only the
+    // part those entries carry: ω × (Σ_k w_k y_k − w c).
+    for (int m = mover_offsets_[i]; m < mover_offsets_[i + 1]; ++m) {
+      const PointMover& mover = point_movers_[m];
+      Eigen::Vector3d carried = point;
+      if (mover.entries != all) {
+        if (!have_moved) {
+          const Eigen::Vector4d homogeneous = point_templates_.col(i).homogeneous();
+          for (int w = begin; w < end; ++w) moved[w - begin] = transforms[data.weight_bones[w]] * homogeneous;
+          have_moved = true;
+        }
+        carried.setZero();
+        for (int w = begin; w < end; ++w) {
+          if ((mover.entries >> (w - begin)) & 1) carried += static_cast<double>(data.weight_values[w]) * moved[w - begin];
+        }
       }
+      const int r = mover.parameter;
+      rows.col(rotation_parameters_[r].parameter) = omega[r].cross(carried - mover.weight * centre[r]);
     }
   }
 }

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <functional>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -92,8 +93,18 @@ class PoseFitter {
   std::vector<int> point_vertices_;
   Eigen::Matrix3Xd point_templates_;  // template positions of the sampled vertices
   Eigen::Matrix3Xd point_normals_;    // their normals on the template
+  // A rotation parameter that moves a sampled point: through the point's skinning entries in
+  // `entries` (a bit per entry of its weights; all bits: through every one), whose weights sum
+  // to `weight`.
+  struct PointMover {
+    int parameter;  // index into rotation_parameters_
+    uint64_t entries;
+    double weight;
+  };
   std::vector<RotationParameter> rotation_parameters_;
-  std::vector<std::vector<int>> movers_;  // per bone, the rotation parameters (indices) that move it
+  std::vector<int> mover_offsets_;  // point i: point_movers_[mover_offsets_[i], mover_offsets_[i + 1])
+  std::vector<PointMover> point_movers_;
+  std::vector<double> point_weights_;  // each point's sum of weights
 };
 
 }  // namespace mocap

@@ -9,7 +9,6 @@
 #include <ceres/jet.h>
 
 #include "core/camera.h"
-#include "core/parallel.h"
 
 namespace mocap {
 namespace {
@@ -79,14 +78,6 @@ void ApplyRobust(const Robust& robust, double* residual, double* jacobian, int n
 template <int D>
 using PointRows = Eigen::Matrix<double, D, 3, Eigen::RowMajor>;
 
-// One view's share of the normal equations: per model point, Σ ãᵀã and Σ ãᵀr̃ over the
-// residuals that depend on it; and Σ|r̃|².
-struct ViewNormal {
-  std::vector<Eigen::Matrix3d> information;
-  std::vector<Eigen::Vector3d> gradient;
-  double squared_norm = 0;
-};
-
 class SilhouetteCost : public ceres::CostFunction {
  public:
   SilhouetteCost(PointFunction function, std::vector<int> block_sizes, std::vector<const SilhouetteView*> views,
@@ -102,7 +93,6 @@ class SilhouetteCost : public ceres::CostFunction {
         coverage_weight_(options.coverage_weight),
         inside_loss_{Robust::kHuber, options.inside_loss_px * options.inside_weight},
         coverage_loss_{Robust::kCauchy, coverage_loss_px * options.coverage_weight},
-        threads_(options.threads),
         coverage_rows_(options.coverage_along_normal ? 1 : 2),
         form_(form) {
     for (int size : block_sizes_) {
@@ -131,7 +121,8 @@ class SilhouetteCost : public ceres::CostFunction {
     bool need = false;
     for (size_t b = 0; jacobians != nullptr && b < block_sizes_.size(); ++b) need = need || jacobians[b] != nullptr;
     Eigen::Matrix3Xd points;
-    Eigen::MatrixXd point_jacobian;
+    // Kept from call to call (per thread): a fresh 3P x n matrix each time costs page faults.
+    thread_local Eigen::MatrixXd point_jacobian;
     function_(x, &points, need ? &point_jacobian : nullptr);
     if (form_ == SilhouetteForm::kRows) {
       EvaluateRows(points, point_jacobian, need, residuals, jacobians);
@@ -150,7 +141,7 @@ class SilhouetteCost : public ceres::CostFunction {
     std::vector<double> scratch;
     if (need && !in_place) scratch.resize(static_cast<size_t>(num_rows_) * n_);
     double* jacobian = in_place ? jacobians[0] : (need ? scratch.data() : nullptr);
-    ParallelFor(static_cast<int>(views_.size()), threads_, [&](int v) {
+    for (size_t v = 0; v < views_.size(); ++v) {
       int row = row_offsets_[v];
       ForEachResidual(v, points, need, [&](int i, auto residual, const auto& rows) {
         constexpr int D = decltype(residual)::RowsAtCompileTime;
@@ -162,30 +153,26 @@ class SilhouetteCost : public ceres::CostFunction {
         }
         row += D;
       });
-    });
+    }
     if (need && !in_place) SplitIntoBlocks(scratch.data(), num_rows_, jacobians);
   }
 
   // The same Gauss-Newton model in n + 1 rows (see SilhouetteForm::kNormal).
   void EvaluateNormal(const Eigen::Matrix3Xd& points, const Eigen::MatrixXd& point_jacobian, bool need, double* residuals,
                       double** jacobians) const {
-    std::vector<ViewNormal> shares(views_.size());
-    ParallelFor(static_cast<int>(views_.size()), threads_, [&](int v) {
-      ViewNormal& share = shares[v];
-      if (need) {
-        share.information.assign(num_points_, Eigen::Matrix3d::Zero());
-        share.gradient.assign(num_points_, Eigen::Vector3d::Zero());
-      }
-      ForEachResidual(v, points, need, [&](int i, auto residual, const auto& rows) {
-        share.squared_norm += residual.squaredNorm();
+    // Per model point, Σ ãᵀã and Σ ãᵀr̃ over the residuals that depend on it, in every view.
+    std::vector<Eigen::Matrix3d> informations(need ? num_points_ : 0, Eigen::Matrix3d::Zero());
+    std::vector<Eigen::Vector3d> gradients(need ? num_points_ : 0, Eigen::Vector3d::Zero());
+    double squared_norm = 0;
+    for (size_t v = 0; v < views_.size(); ++v) {
+      ForEachResidual(static_cast<int>(v), points, need, [&](int i, auto residual, const auto& rows) {
+        squared_norm += residual.squaredNorm();
         if (need) {
-          share.information[i].noalias() += rows.transpose() * rows;
-          share.gradient[i].noalias() += rows.transpose() * residual;
+          informations[i].noalias() += rows.transpose() * rows;
+          gradients[i].noalias() += rows.transpose() * residual;
         }
       });
-    });
-    double squared_norm = 0;
-    for (const ViewNormal& share : shares) squared_norm += share.squared_norm;
+    }
     Eigen::Map<Eigen::VectorXd> out(residuals, n_ + 1);
     if (!need) {
       out.setZero();
@@ -194,33 +181,49 @@ class SilhouetteCost : public ceres::CostFunction {
     }
     // JᵀJ = Σ_i J_iᵀ M_i J_i and Jᵀr̃ = Σ_i J_iᵀ g_i over the points with residuals that move
     // (M_i ≠ 0; a point deep inside every silhouette has none) and each point's non-zero columns
-    // (the parameters that move it: a leg's point is not moved by an arm's joints).
+    // (the parameters that move it: a leg's point is not moved by an arm's joints). A run of points
+    // with the same columns (a point function lists points moved by the same bones together) is
+    // summed in a dense m x m block, added into JᵀJ once.
     Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n_, n_);
     Eigen::VectorXd gradient = Eigen::VectorXd::Zero(n_);
-    std::vector<int> columns(n_);
-    Eigen::Matrix<double, 3, Eigen::Dynamic> moved(3, n_), weighted(3, n_);
-    for (int i = 0; i < num_points_; ++i) {
-      Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
-      Eigen::Vector3d point_gradient = Eigen::Vector3d::Zero();
-      for (const ViewNormal& share : shares) {
-        information += share.information[i];
-        point_gradient += share.gradient[i];
+    std::vector<int> columns(n_), run_columns;
+    Eigen::Matrix<double, Eigen::Dynamic, 3> moved(n_, 3);  // J_iᵀ over the non-zero columns
+    Eigen::Matrix<double, 3, Eigen::Dynamic> weighted(3, n_);
+    Eigen::MatrixXd run_normal = Eigen::MatrixXd::Zero(n_, n_);
+    Eigen::VectorXd run_gradient = Eigen::VectorXd::Zero(n_);
+    const auto add_run = [&]() {
+      const int m = static_cast<int>(run_columns.size());
+      for (int b = 0; b < m; ++b) {
+        gradient[run_columns[b]] += run_gradient[b];
+        for (int a = b; a < m; ++a) normal(run_columns[a], run_columns[b]) += run_normal(a, b);
       }
+      run_normal.topLeftCorner(m, m).setZero();
+      run_gradient.head(m).setZero();
+    };
+    for (int i = 0; i < num_points_; ++i) {
+      const Eigen::Matrix3d& information = informations[i];
+      const Eigen::Vector3d& point_gradient = gradients[i];
       if (information.isZero(0.0) && point_gradient.isZero(0.0)) continue;
       const auto rows = point_jacobian.middleRows<3>(3 * i);
       int m = 0;
       for (int c = 0; c < n_; ++c) {
         if (rows(0, c) != 0 || rows(1, c) != 0 || rows(2, c) != 0) {
           columns[m] = c;
-          moved.col(m++) = rows.col(c);
+          moved.row(m++) = rows.col(c).transpose();
         }
       }
-      weighted.leftCols(m).noalias() = information * moved.leftCols(m);
-      for (int b = 0; b < m; ++b) {
-        gradient[columns[b]] += moved.col(b).dot(point_gradient);
-        for (int a = b; a < m; ++a) normal(columns[a], columns[b]) += moved.col(a).dot(weighted.col(b));
+      if (m != static_cast<int>(run_columns.size()) || !std::equal(run_columns.begin(), run_columns.end(), columns.begin())) {
+        add_run();
+        run_columns.assign(columns.begin(), columns.begin() + m);
       }
+      weighted.leftCols(m).noalias() = information * moved.topRows(m).transpose();
+      const auto x = moved.col(0).head(m), y = moved.col(1).head(m), z = moved.col(2).head(m);
+      for (int b = 0; b < m; ++b) {
+        run_normal.col(b).head(m) += x * weighted(0, b) + y * weighted(1, b) + z * weighted(2, b);
+      }
+      run_gradient.head(m) += x * point_gradient.x() + y * point_gradient.y() + z * point_gradient.z();
     }
+    add_run();
     normal.triangularView<Eigen::StrictlyUpper>() = normal.transpose();
     // JᵀJ = Pᵀ L D Lᵀ P: the rows R = √D Lᵀ P and z = √D⁻¹ L⁻¹ P Jᵀr̃ give RᵀR = JᵀJ, Rᵀz = Jᵀr̃.
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
@@ -329,7 +332,6 @@ class SilhouetteCost : public ceres::CostFunction {
   int num_points_;
   double inside_weight_, coverage_weight_;
   Robust inside_loss_, coverage_loss_;
-  int threads_;
   int coverage_rows_;
   SilhouetteForm form_;
   int num_rows_ = 0;

@@ -8,8 +8,9 @@
 //              the term is made and refreshed by making it again (robust: Cauchy).
 //
 // All of a parameter block's silhouette residuals are one Ceres residual block, so the points
-// and their Jacobian (3 x n per point, shared by every view) are computed once per evaluation
-// and the views are evaluated in parallel. By default the block hands Ceres its Gauss-Newton
+// and their Jacobian (3 x n per point, shared by every view) are computed once per evaluation.
+// The views are evaluated one after another: an evaluation takes about 0.5 ms, and starting a
+// thread for each cost more than it saved (26 against 33 ms a frame on the real recording). By default the block hands Ceres its Gauss-Newton
 // model in n + 1 rows instead of one row per residual (SilhouetteForm::kNormal). The robust losses are applied inside it by
 // reparametrising each residual r as r̃ = √ρ(|r|²) · r/|r| (Jacobian by the chain rule), which
 // keeps the cost ½Σρ and its gradient exact.
@@ -51,7 +52,7 @@ enum class SilhouetteForm { kRows, kNormal };
 // The residual block of both terms over parameter blocks of `block_sizes` whose points
 // `function` gives (it takes the blocks side by side, its Jacobian's columns in that order), for `views` (not owned: they must outlive it), with coverage correspondences taken at
 // `points` / `normals` (the points at the current parameters) and the coverage loss scale
-// `coverage_loss_px`. Views are evaluated on options.threads threads.
+// `coverage_loss_px`.
 ceres::CostFunction* MakeSilhouetteCost(PointFunction function, std::vector<int> block_sizes,
                                         const std::vector<const SilhouetteView*>& views, const Eigen::Matrix3Xd& points,
                                         const Eigen::Matrix3Xd& normals, const TrackerOptions& options,
