@@ -191,9 +191,10 @@ CommandRunner DefineTrack(CLI::App* command) {
     std::printf("  per frame: masks and distance transforms %.1f ms, solve %.1f ms, IoU check %.1f ms, write %.1f ms\n",
                 stats.read_ms, stats.solve_ms, stats.iou_ms, stats.write_ms);
     if (stats.single_frames > 0) {
-      std::printf("  tracked one by one (outside a window): %d frames, median solve %.1f ms (%.2f frames/s); end to end %.2f frames/s\n",
-                  stats.single_frames, stats.single_solve_ms_median, 1000.0 / stats.single_solve_ms_median,
-                  stats.frames / std::max(1e-9, stats.seconds));
+      std::printf("  tracked one by one (outside a window): %d frames, median solve %.1f ms, mean %.1f ms (%.2f frames/s); "
+                  "end to end %.2f frames/s\n",
+                  stats.single_frames, stats.single_solve_ms_median, stats.single_solve_ms_mean,
+                  1000.0 / stats.single_solve_ms_mean, stats.frames / std::max(1e-9, stats.seconds));
     }
     return kExitOk;
   };

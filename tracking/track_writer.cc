@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <numeric>
 
 #include <opencv2/imgproc.hpp>
 
@@ -203,7 +204,11 @@ SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& o
   stats.iou_ms *= per_frame;
   stats.write_ms *= per_frame;
   stats.single_frames = static_cast<int>(single_solve_ms_.size());
-  if (!single_solve_ms_.empty()) stats.single_solve_ms_median = Median(single_solve_ms_);
+  if (!single_solve_ms_.empty()) {
+    stats.single_solve_ms_median = Median(single_solve_ms_);
+    stats.single_solve_ms_mean =
+        std::accumulate(single_solve_ms_.begin(), single_solve_ms_.end(), 0.0) / static_cast<double>(single_solve_ms_.size());
+  }
   for (const Tracker::LeftOutView& view : tracker.LeftOutViews()) {
     problems_.AddWhole({{"camera", setup_.camera_names[view.view]},
                         {"problem", "its silhouettes disagree with the other cameras': the calibration is likely wrong "
@@ -242,10 +247,13 @@ SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& o
       {"timings_ms_per_frame", {{"read", stats.read_ms}, {"solve", stats.solve_ms},
                                 {"silhouette_iou", stats.iou_ms}, {"write", stats.write_ms}}},
       {"after_window",
-       {{"about", "frames tracked one by one, outside the initial window and any re-initialisation's: the rate a live run keeps up"},
+       {{"about", "frames tracked one by one, outside the initial window and any re-initialisation's; the mean gives "
+                  "the rate a live run keeps up"},
         {"frames", stats.single_frames},
         {"solve_ms_median", stats.single_solve_ms_median >= 0 ? nlohmann::json(stats.single_solve_ms_median)
-                                                              : nlohmann::json(nullptr)}}},
+                                                              : nlohmann::json(nullptr)},
+        {"solve_ms_mean", stats.single_solve_ms_mean >= 0 ? nlohmann::json(stats.single_solve_ms_mean)
+                                                          : nlohmann::json(nullptr)}}},
       {"seconds", stats.seconds},
       {"failed_frames", failed_},
       {"input_problems", input_problems}};

@@ -32,10 +32,12 @@ struct SequenceTrackStats {
   double solve_ms = 0;   // per frame: fitting
   double iou_ms = 0;     // per frame: model silhouettes for the IoU check
   double write_ms = 0;   // per frame: JSON
-  // The tracking rate a live run keeps up: the median fitting time of the frames tracked one by
-  // one (outside the initial window and any re-initialisation's window), and how many there
-  // were; -1 / 0 without any.
+  // The frames tracked one by one (outside the initial window and any re-initialisation's
+  // window): their fitting time's median and mean (the mean gives the rate a live run keeps up:
+  // the frames with an arm check take about twice as long), and how many there were; -1 / 0
+  // without any.
   double single_solve_ms_median = -1;
+  double single_solve_ms_mean = -1;
   int single_frames = 0;
   double seconds = 0;
   // With a held-out camera: the IoU of the model with its silhouette over the tracked frames

@@ -185,9 +185,10 @@ std::vector<PoseFitResult> Tracker::TwoHeadings(std::vector<PoseFitResult> conte
 }
 
 void Tracker::TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior,
-                             int max_iterations, const ExtraResiduals& extra, PoseFitResult* fit) const {
+                             int max_iterations, const ExtraResiduals& extra, PoseFitResult* fit,
+                             const std::vector<std::string>& sides) const {
   int iterations = fit->iterations;
-  for (const std::string side : {"Left", "Right"}) {
+  for (const std::string& side : sides) {
     const Pose from = rig_.ToPose(fit->parameters);
     PoseFitResult best = *fit;
     for (double abduction : options_.arm_abductions_rad) {
@@ -490,7 +491,10 @@ std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> 
     PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations, physics_terms);
     if (options_.arm_check_frames > 0 && ++frames_since_arm_check_ >= options_.arm_check_frames) {
       frames_since_arm_check_ = 0;
-      TryArmsLowered(usable, &prediction, options_.max_iterations, physics_terms, &fit);
+      // One arm a check, the two in turn: a check costs a fit per arm, and this keeps the frames'
+      // mean cost close to their median.
+      TryArmsLowered(usable, &prediction, options_.max_iterations, physics_terms, &fit,
+                     {arm_checks_++ % 2 == 0 ? "Left" : "Right"});
     }
     final_frames.push_back(Finalise(frame, views, fit.parameters, fit.cost, fit.iterations, MillisecondsSince(start), false));
     return final_frames;

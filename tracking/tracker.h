@@ -149,8 +149,10 @@ class Tracker {
   // arm hanging at the side from one raised or crossed in front of the body, and a fit that
   // reached the second stays there. The refits use
   // the fit's prior (null: none) and extra residuals; fit->iterations counts theirs too.
+  // `sides`: the arms tried ("Left", "Right"), in that order.
   void TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior, int max_iterations,
-                      const ExtraResiduals& extra, PoseFitResult* fit) const;
+                      const ExtraResiduals& extra, PoseFitResult* fit,
+                      const std::vector<std::string>& sides = {"Left", "Right"}) const;
   // The views of a frame the fit uses: not empty, not left out.
   std::vector<const SilhouetteView*> Usable(const std::vector<SilhouetteView>& views, std::vector<int>* indices = nullptr) const;
   // Leave-one-out over the usable views from `parameters`: of the views whose silhouettes
@@ -190,6 +192,7 @@ class Tracker {
   std::optional<Eigen::VectorXd> previous_, before_previous_;
   int previous_frame_ = 0, before_previous_frame_ = 0;  // their frame numbers (live runs skip dropped frames)
   int frames_since_arm_check_ = 0;                        // tracked frames since the last arm check
+  int arm_checks_ = 0;                                    // arm checks of frames tracked one by one
   std::vector<HeldFrame> held_;
   std::vector<Hypothesis> hypotheses_;
   std::optional<PhysicsOptions> physics_options_;

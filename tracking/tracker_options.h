@@ -83,10 +83,11 @@ struct TrackerOptions {
   // And neighbouring bones change length together: weight per unit difference of their
   // relative changes (body_fitter.h).
   double body_chain_prior_weight = 30.0;
-  // Every this many tracked frames, each arm is also refitted from hanging at the side, and kept
-  // there when that costs less (Tracker::TryArmsLowered; the first frame found always is).
+  // Every this many tracked frames, an arm is also refitted from hanging at the side, and kept
+  // there when that costs less (Tracker::TryArmsLowered): the left and the right in turn for frames
+  // tracked one by one, both in the initial window and on the first frame found (always).
   // 0: only on the first frame.
-  int arm_check_frames = 5;
+  int arm_check_frames = 4;
   // The arm's starts of that check: tilted outwards from hanging straight down by each of these
   // angles (LowerArms); one at 0.25 rad keeps an arm clear of the torso, a wider one lets the fit
   // reach an arm raised sideways.

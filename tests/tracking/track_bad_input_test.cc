@@ -93,6 +93,7 @@ TEST(TrackBadInputTest, SurvivesAndRecordsEachProblem) {
   EXPECT_EQ(summary.at("after_window").at("frames"), 1);
   EXPECT_EQ(stats.single_frames, 1);
   EXPECT_GT(summary.at("after_window").at("solve_ms_median").get<double>(), 0.0);
+  EXPECT_EQ(summary.at("after_window").at("solve_ms_mean"), summary.at("after_window").at("solve_ms_median"));  // one frame
 
   // The frames with silhouettes are tracked about as well as with every camera right (21 mm):
   // measured 27.8 mm on 2026-12-15 (four cameras left for the frames of the window).
