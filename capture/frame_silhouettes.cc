@@ -45,6 +45,28 @@ std::unique_ptr<VisualHullFilter> MakeAgreementFilter(const std::vector<CameraSi
   return std::make_unique<VisualHullFilter>(working_cameras, focus_in_world, world_up, hull_options);
 }
 
+std::vector<cv::Mat> PersonFootprints(const std::vector<std::vector<cv::Mat>>& samples,
+                                      const std::vector<BackgroundModel>& backgrounds,
+                                      const std::vector<CameraSilhouetteModel>& cameras, const VisualHullFilter& hull,
+                                      const SilhouetteOptions& options, int margin_px) {
+  size_t moments = samples.empty() ? 0 : samples.front().size();
+  for (const std::vector<cv::Mat>& camera : samples) moments = std::min(moments, camera.size());
+  std::vector<uchar> visited(hull.VoxelCount(), 0);
+  for (size_t s = 0; s < moments; ++s) {
+    std::vector<cv::Mat> masks;
+    for (size_t c = 0; c < samples.size(); ++c) {
+      masks.push_back(CleanSilhouette(ForegroundMask(samples[c][s], backgrounds[c], options, cameras[c].region_box),
+                                      cameras[c].person_region, options));
+    }
+    const std::vector<uchar> occupied = hull.Vote(masks);
+    for (size_t v = 0; v < visited.size(); ++v) visited[v] |= occupied[v];
+  }
+  std::vector<cv::Mat> footprints(samples.size());
+  if (std::count(visited.begin(), visited.end(), 1) < 50) return footprints;
+  for (size_t c = 0; c < samples.size(); ++c) footprints[c] = hull.Project(static_cast<int>(c), visited, margin_px);
+  return footprints;
+}
+
 cv::Mat ToWorkingSize(const cv::Mat& image, cv::Size size) {
   if (image.size() == size) return image;
   cv::Mat resized;

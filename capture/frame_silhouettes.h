@@ -40,6 +40,15 @@ std::unique_ptr<VisualHullFilter> MakeAgreementFilter(const std::vector<CameraSi
                                                       const Eigen::Vector3d& focus_in_world,
                                                       const Eigen::Vector3d& world_up, const SilhouetteOptions& options);
 
+// Where the person was in `samples` (per camera, frames at the working size taken at the same
+// moments), per camera: each moment's silhouettes against that camera's `backgrounds`, cut by
+// the visual hull, and the union of the hull's projections over all moments, grown by
+// `margin_px`. Empty masks when the cameras agreed on too little to say.
+std::vector<cv::Mat> PersonFootprints(const std::vector<std::vector<cv::Mat>>& samples,
+                                      const std::vector<BackgroundModel>& backgrounds,
+                                      const std::vector<CameraSilhouetteModel>& cameras, const VisualHullFilter& hull,
+                                      const SilhouetteOptions& options, int margin_px);
+
 // The frame resized to `size` (the frame itself when it has that size).
 cv::Mat ToWorkingSize(const cv::Mat& image, cv::Size size);
 

@@ -52,30 +52,6 @@ struct CameraWork {
   CameraSilhouetteStats stats;
 };
 
-// Where the person was while the temporal model's frames were taken, per camera: each frame's
-// silhouettes against the temporal background, cut by the visual hull, and the union of the
-// hull's projections over all those frames, grown by `margin_px`. Empty masks when the cameras
-// agreed on too little to say.
-std::vector<cv::Mat> PersonFootprints(const std::vector<CameraWork>& work, const std::vector<CameraSilhouetteModel>& models,
-                                      const VisualHullFilter& hull, const SilhouetteOptions& options, int margin_px) {
-  size_t samples = work.front().samples.size();
-  for (const CameraWork& camera : work) samples = std::min(samples, camera.samples.size());
-  std::vector<uchar> visited(hull.VoxelCount(), 0);
-  for (size_t s = 0; s < samples; ++s) {
-    std::vector<cv::Mat> masks;
-    for (size_t c = 0; c < work.size(); ++c) {
-      masks.push_back(CleanSilhouette(ForegroundMask(work[c].samples[s], work[c].temporal, options, models[c].region_box),
-                                      models[c].person_region, options));
-    }
-    const std::vector<uchar> occupied = hull.Vote(masks);
-    for (size_t v = 0; v < visited.size(); ++v) visited[v] |= occupied[v];
-  }
-  std::vector<cv::Mat> footprints(work.size());
-  if (std::count(visited.begin(), visited.end(), 1) < 50) return footprints;
-  for (size_t c = 0; c < work.size(); ++c) footprints[c] = hull.Project(static_cast<int>(c), visited, margin_px);
-  return footprints;
-}
-
 }  // namespace
 
 SilhouetteMethod ParseSilhouetteMethod(const std::string& text, const std::string& where) {
@@ -214,7 +190,15 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
   const bool combine = std::all_of(work.begin(), work.end(), [](const CameraWork& camera) {
     return !camera.plate.Empty() && !camera.temporal.Empty();
   });
-  if (combine && hull) plate_regions = PersonFootprints(work, models, *hull, silhouette, /*margin_px=*/12);
+  if (combine && hull) {
+    std::vector<std::vector<cv::Mat>> samples;
+    std::vector<BackgroundModel> temporals;
+    for (const CameraWork& camera : work) {
+      samples.push_back(camera.samples);
+      temporals.push_back(camera.temporal);
+    }
+    plate_regions = PersonFootprints(samples, temporals, models, *hull, silhouette, /*margin_px=*/12);
+  }
   ParallelFor(num_cameras, options.threads, [&](int c) {
     CameraWork& camera = work[c];
     CameraSilhouetteModel& model = models[c];
