@@ -90,7 +90,8 @@ CommandRunner DefineTrack(CLI::App* command) {
   command->add_option("--camera", options->camera_names,
                       "Live: the calibrated camera of each --device/--video, in order (default: the calibration's order)");
   command->add_option("--backgrounds", options->backgrounds,
-                      "Live: folder of empty-scene plates <camera>.png (default: the first --empty-frames frames)");
+                      "Live: folder of empty-scene plates <camera>.png, matched to the first frames' light (default: the "
+                      "first --empty-frames frames)");
   command->add_option("--empty-frames", options->empty_frames, "Live: frames of the empty scene at the start")
       ->capture_default_str();
   command->add_option("--up", options->up, "Live: the world's up axis in the calibration (x, y, z, -x, -y, -z)")

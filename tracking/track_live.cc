@@ -4,6 +4,7 @@
 #include <chrono>
 #include <climits>
 #include <cmath>
+#include <deque>
 #include <map>
 
 #include <opencv2/imgcodecs.hpp>
@@ -104,17 +105,58 @@ SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_pt
   MultiCameraReader reader(std::move(sources), MultiCameraReaderOptions{});
   const double fps = reader.Fps() > 0 ? reader.Fps() : 30;
 
+  const std::unique_ptr<VisualHullFilter> agreement = MakeAgreementFilter(models, focus, up, silhouettes);
+
   // The empty scene: plates, or the first frames.
   std::string background;
+  std::deque<FrameGroup> held;  // groups read for the background, tracked first
   if (!job.backgrounds.empty()) {
+    std::vector<BackgroundModel> plates(num_cameras);
     for (int c = 0; c < num_cameras; ++c) {
       const std::optional<fs::path> plate = FindPlate(job.backgrounds, names[c]);
       if (!plate) throw InputError(job.backgrounds.string() + ": no plate " + names[c] + ".png or .jpg of the empty scene");
       const cv::Mat image = cv::imread(plate->string(), cv::IMREAD_COLOR);
       if (image.empty()) throw InputError(plate->string() + ": unreadable background plate");
-      models[c].background = BackgroundFromPlate(image, models[c].working_size, silhouettes.plate_noise);
+      plates[c] = BackgroundFromPlate(image, models[c].working_size, silhouettes.plate_noise);
     }
-    background = "plates in " + job.backgrounds.string();
+    // The first frames as well, the person in them: their median corrects the plate's colour to
+    // the cameras' exposure now and, away from where the person was (where the plate holds),
+    // takes in what moved or stepped in since the plate was taken (CombineBackgrounds, as
+    // `mocap silhouettes` does with a whole recording's frames). Where the person was: the
+    // cameras' agreement on those frames' silhouettes against the plate so matched, within the
+    // region the person can be in (PersonFootprints). Not against the median, as `mocap
+    // silhouettes` does: a fraction of a second holds a person who hardly moves, and the median
+    // would take them in (measured on a rendered walk's 8 frames: 333 mm against 27 mm).
+    std::vector<std::vector<cv::Mat>> first(num_cameras);
+    for (int k = 0; k < silhouettes.temporal_frames; ++k) {
+      std::optional<FrameGroup> group = reader.Next();
+      if (!group) break;
+      const bool complete = std::all_of(group->frames.begin(), group->frames.end(),
+                                        [](const Frame& frame) { return frame.status == FrameStatus::kOk; });
+      for (int c = 0; complete && c < num_cameras; ++c) {
+        first[c].push_back(ToWorkingSize(group->frames[c].image, models[c].working_size).clone());
+      }
+      held.push_back(std::move(*group));
+    }
+    const size_t moments = first.front().size();
+    if (moments >= 3) {
+      std::vector<BackgroundModel> temporals(num_cameras), in_region(num_cameras);
+      for (int c = 0; c < num_cameras; ++c) {
+        temporals[c] = TemporalBackground(first[c], silhouettes.min_noise, silhouettes.max_noise);
+        const cv::Mat region = !models[c].person_region.empty() ? models[c].person_region
+                                                                 : cv::Mat(models[c].working_size, CV_8U, cv::Scalar(255));
+        in_region[c] = CombineBackgrounds(plates[c], temporals[c], region);
+      }
+      std::vector<cv::Mat> footprints(num_cameras);
+      if (agreement) footprints = PersonFootprints(first, in_region, models, *agreement, silhouettes, /*margin_px=*/12);
+      for (int c = 0; c < num_cameras; ++c) {
+        models[c].background = footprints[c].empty() ? in_region[c] : CombineBackgrounds(plates[c], temporals[c], footprints[c]);
+      }
+    } else {
+      for (int c = 0; c < num_cameras; ++c) models[c].background = plates[c];
+    }
+    background = "plates in " + job.backgrounds.string() +
+                 (moments >= 3 ? ", matched to the first " + std::to_string(moments) + " frames" : "");
   } else {
     spdlog::info("track: keep the scene empty: the first {} frames are its background", job.empty_frames);
     std::vector<std::vector<cv::Mat>> empty(num_cameras);
@@ -135,7 +177,6 @@ SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_pt
     }
     background = "the first " + std::to_string(job.empty_frames) + " frames, taken as the empty scene";
   }
-  const std::unique_ptr<VisualHullFilter> agreement = MakeAgreementFilter(models, focus, up, silhouettes);
 
   const Calibration working = ScaleCalibration(cameras, options.working_scale);
   Tracker tracker(model, rig, BodyShape::Mean(model), options, up);
@@ -165,7 +206,13 @@ SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_pt
       spdlog::info("track: stopped after {} frames", tracked_frames);
       break;
     }
-    const std::optional<FrameGroup> group = reader.Next();
+    std::optional<FrameGroup> group;
+    if (!held.empty()) {
+      group = std::move(held.front());
+      held.pop_front();
+    } else {
+      group = reader.Next();
+    }
     if (!group) break;
     if (frame < 0) first_timestamp_s = group->timestamp_s;
     frame = LiveFrameNumber(group->timestamp_s, first_timestamp_s, fps, frame);

@@ -29,8 +29,10 @@ struct LiveTrackJob {
   std::vector<std::string> camera_names;
   std::filesystem::path out;
   std::filesystem::path overlay_folder;  // a PNG per frame when set
-  // Empty-scene plates <backgrounds>/<camera>.png (or .jpg); empty: the first `empty_frames`
-  // groups of frames are taken as the empty scene (the person steps in after them).
+  // Empty-scene plates <backgrounds>/<camera>.png (or .jpg), matched to the first
+  // SilhouetteOptions::temporal_frames groups (their colour, and what changed away from the
+  // person; those groups are tracked too); empty: the first `empty_frames` groups of frames are
+  // taken as the empty scene (the person steps in after them).
   std::filesystem::path backgrounds;
   int empty_frames = 30;
   int max_frames = 0;  // frames tracked before stopping (0: until the sources end or `stop`)

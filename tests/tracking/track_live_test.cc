@@ -1,12 +1,13 @@
 // The live path (tracking/track_live.h) on recorded cameras read as a live run reads them:
 // silhouettes made from the frames as they arrive, against a background taken from the first
-// frames of the empty scene.
+// frames of the empty scene, or from plates matched to the first frames.
 #include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <unistd.h>
 
@@ -85,6 +86,56 @@ TEST(TrackLiveTest, TracksCamerasFromTheirFramesWithTheEmptySceneFirst) {
               evaluation.mpjpe_mm, evaluation.bone_length_error_mm);
   EXPECT_EQ(evaluation.scored_frames, 8);
   EXPECT_LT(evaluation.mpjpe_mm, 45.0);
+  fs::remove_all(folder);
+}
+
+// Plates taken in other light than the frames (20 % darker) with a box in the scene since: the
+// plates alone make the whole image foreground, and the first frames' median matches them.
+TEST(TrackLiveTest, MatchesPlatesToTheFirstFrames) {
+  const fs::path folder = fs::temp_directory_path() / ("mocap_track_live_plates_test_" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  const fs::path sequence = folder / "seq";
+  testing::RenderRingWalk(sequence, 10, 8);
+  const auto track = [&](int temporal_frames, const std::string& name) {
+    std::vector<std::unique_ptr<FrameSource>> sources;
+    for (int c = 1; c <= 6; ++c) {
+      const std::string camera = "cam_0" + std::to_string(c);
+      const fs::path images = folder / (name + "_images") / camera;
+      fs::create_directories(images);
+      cv::VideoCapture video((sequence / "videos" / (camera + ".avi")).string());
+      cv::Mat image;
+      for (int k = 0; video.read(image); ++k) {
+        cv::rectangle(image, cv::Rect(4, 4, image.cols / 8, image.rows / 8), cv::Scalar(40, 160, 220), cv::FILLED);
+        cv::imwrite((images / FrameFileName(k, "png")).string(), image);
+      }
+      sources.push_back(OpenImageFolder(images, 30));
+      const cv::Mat plate = cv::imread(FindBackground(sequence, camera)->string(), cv::IMREAD_COLOR);
+      fs::create_directories(folder / "plates");
+      cv::imwrite((folder / "plates" / (camera + ".png")).string(), plate * 0.8);
+    }
+    LiveTrackJob job;
+    job.calibration = sequence / "calibration.toml";
+    job.out = folder / name;
+    job.backgrounds = folder / "plates";
+    SilhouetteOptions silhouettes;
+    silhouettes.working_scale = 1.0;
+    silhouettes.temporal_frames = temporal_frames;
+    return TrackLive(job, std::move(sources), testing::DefaultModel(), testing::DefaultRig(), testing::FastTrackerOptions(),
+                     silhouettes);
+  };
+  const SequenceTrackStats matched = track(25, "matched");
+  EXPECT_EQ(matched.frames, 8);
+  EXPECT_EQ(matched.tracked, 8);
+  std::ifstream file(folder / "matched" / "summary.json");
+  EXPECT_NE(nlohmann::json::parse(file).at("silhouettes").get<std::string>().find("matched to the first 8 frames"),
+            std::string::npos);
+  // Measured 27.9 mm on 2026-12-20 (with the plates exact and no box: 27.2 mm, the plates alone 27.0).
+  const Evaluation evaluation = Evaluate(ReadGroundTruth(sequence), ReadTrack(folder / "matched"), {});
+  std::printf("plates matched to the first frames: MPJPE %.1f mm\n", evaluation.mpjpe_mm);
+  EXPECT_LT(evaluation.mpjpe_mm, 45.0);
+  // The plates alone, for contrast: the scene's light differs from theirs everywhere, and every
+  // frame is lost.
+  EXPECT_EQ(track(0, "plates_alone").tracked, 0);
   fs::remove_all(folder);
 }
 
