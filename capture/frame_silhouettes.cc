@@ -45,6 +45,10 @@ std::unique_ptr<VisualHullFilter> MakeAgreementFilter(const std::vector<CameraSi
   return std::make_unique<VisualHullFilter>(working_cameras, focus_in_world, world_up, hull_options);
 }
 
+cv::Mat PersonRegionOrWhole(const CameraSilhouetteModel& camera) {
+  return !camera.person_region.empty() ? camera.person_region : cv::Mat(camera.working_size, CV_8U, cv::Scalar(255));
+}
+
 std::vector<cv::Mat> PersonFootprints(const std::vector<std::vector<cv::Mat>>& samples,
                                       const std::vector<BackgroundModel>& backgrounds,
                                       const std::vector<CameraSilhouetteModel>& cameras, const VisualHullFilter& hull,

@@ -40,6 +40,9 @@ std::unique_ptr<VisualHullFilter> MakeAgreementFilter(const std::vector<CameraSi
                                                       const Eigen::Vector3d& focus_in_world,
                                                       const Eigen::Vector3d& world_up, const SilhouetteOptions& options);
 
+// The camera's person region, or the whole working image when it has none.
+cv::Mat PersonRegionOrWhole(const CameraSilhouetteModel& camera);
+
 // Where the person was in `samples` (per camera, frames at the working size taken at the same
 // moments), per camera: each moment's silhouettes against that camera's `backgrounds`, cut by
 // the visual hull, and the union of the hull's projections over all moments, grown by

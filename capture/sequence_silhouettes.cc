@@ -202,9 +202,7 @@ SequenceSilhouetteStats ExtractSequenceSilhouettes(const fs::path& sequence, con
   ParallelFor(num_cameras, options.threads, [&](int c) {
     CameraWork& camera = work[c];
     CameraSilhouetteModel& model = models[c];
-    cv::Mat region = !plate_regions[c].empty()     ? plate_regions[c]
-                     : !model.person_region.empty() ? model.person_region
-                                                    : cv::Mat(model.working_size, CV_8U, cv::Scalar(255));
+    const cv::Mat region = !plate_regions[c].empty() ? plate_regions[c] : PersonRegionOrWhole(model);
     model.background = CombineBackgrounds(camera.plate, camera.temporal, region);
     camera.stats.background = !camera.plate.Empty() && !camera.temporal.Empty() ? "plate+temporal"
                               : !camera.plate.Empty()                           ? "plate"

@@ -143,9 +143,7 @@ SequenceTrackStats TrackLive(const LiveTrackJob& job, std::vector<std::unique_pt
       std::vector<BackgroundModel> temporals(num_cameras), in_region(num_cameras);
       for (int c = 0; c < num_cameras; ++c) {
         temporals[c] = TemporalBackground(first[c], silhouettes.min_noise, silhouettes.max_noise);
-        const cv::Mat region = !models[c].person_region.empty() ? models[c].person_region
-                                                                 : cv::Mat(models[c].working_size, CV_8U, cv::Scalar(255));
-        in_region[c] = CombineBackgrounds(plates[c], temporals[c], region);
+        in_region[c] = CombineBackgrounds(plates[c], temporals[c], PersonRegionOrWhole(models[c]));
       }
       std::vector<cv::Mat> footprints(num_cameras);
       if (agreement) footprints = PersonFootprints(first, in_region, models, *agreement, silhouettes, /*margin_px=*/12);
