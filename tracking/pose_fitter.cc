@@ -134,7 +134,7 @@ PoseFitter::PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& 
     double total = 0;
     for (int w = begin; w < end; ++w) total += data.weight_values[w];
     point_weights_.push_back(total);
-    std::vector<PointMover> point(rotation_parameters_.size(), PointMover{-1, 0, 0.0});
+    std::vector<PointMover> point(rotation_parameters_.size(), PointMover{-1, 0, 0.0, false});
     for (int w = begin; w < end; ++w) {
       for (int r : movers[data.weight_bones[w]]) {
         point[r].parameter = r;
@@ -145,7 +145,8 @@ PoseFitter::PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& 
     const uint64_t all = end - begin == 64 ? ~uint64_t{0} : (uint64_t{1} << (end - begin)) - 1;
     for (PointMover& mover : point) {
       if (mover.parameter < 0) continue;
-      if (mover.entries == all) mover.weight = total;
+      mover.whole = mover.entries == all;
+      if (mover.whole) mover.weight = total;
       point_movers_.push_back(mover);
     }
     mover_offsets_.push_back(static_cast<int>(point_movers_.size()));
@@ -225,7 +226,6 @@ void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* p
   for (Eigen::Index i = 0; i < num_points; ++i) {
     const int vertex = point_vertices_[i];
     const int begin = data.weight_offsets[vertex], end = data.weight_offsets[vertex + 1];
-    const uint64_t all = end - begin == 64 ? ~uint64_t{0} : (uint64_t{1} << (end - begin)) - 1;
     const Eigen::Vector3d point = points->col(i);
     bool have_moved = false;
     auto rows = jacobian->middleRows<3>(3 * i);
@@ -235,7 +235,7 @@ void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* p
     for (int m = mover_offsets_[i]; m < mover_offsets_[i + 1]; ++m) {
       const PointMover& mover = point_movers_[m];
       Eigen::Vector3d carried = point;
-      if (mover.entries != all) {
+      if (!mover.whole) {
         if (!have_moved) {
           const Eigen::Vector4d homogeneous = point_templates_.col(i).homogeneous();
           for (int w = begin; w < end; ++w) moved[w - begin] = transforms[data.weight_bones[w]] * homogeneous;

@@ -12,8 +12,8 @@
 // silhouette block then only chains each residual's pixel derivative.
 #pragma once
 
-#include <functional>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -94,12 +94,13 @@ class PoseFitter {
   Eigen::Matrix3Xd point_templates_;  // template positions of the sampled vertices
   Eigen::Matrix3Xd point_normals_;    // their normals on the template
   // A rotation parameter that moves a sampled point: through the point's skinning entries in
-  // `entries` (a bit per entry of its weights; all bits: through every one), whose weights sum
-  // to `weight`.
+  // `entries` (a bit per entry of its weights), whose weights sum to `weight`; `whole` when
+  // through every entry (the point turns as one).
   struct PointMover {
     int parameter;  // index into rotation_parameters_
     uint64_t entries;
     double weight;
+    bool whole;
   };
   std::vector<RotationParameter> rotation_parameters_;
   std::vector<int> mover_offsets_;  // point i: point_movers_[mover_offsets_[i], mover_offsets_[i + 1])

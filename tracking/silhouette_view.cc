@@ -9,6 +9,7 @@
 #include "capture/silhouette.h"
 
 namespace mocap {
+
 SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int contour_samples) : camera_(camera) {
   if (mask.type() != CV_8U || mask.cols != camera.intrinsics.width_px || mask.rows != camera.intrinsics.height_px) {
     throw std::invalid_argument("SilhouetteView: the mask must be CV_8U at the camera's size");
