@@ -181,7 +181,8 @@ CommandRunner DefineEval(CLI::App* command) {
                       "Contacts against the ground truth's, per frame and foot, when the track has contacts (default: "
                       "TRACK_OUT/contacts.png)");
   command->footer(
-      "Scores a track: MPJPE and PA-MPJPE per joint and frame, bone lengths, acceleration, jitter,\n"
+      "Scores a track: MPJPE and PA-MPJPE per joint and frame, bone lengths, knee, hip and elbow\n"
+      "flexion angles, acceleration, jitter,\n"
       "foot skate during ground-truth contact, missing or failed frames, contact accuracy.\n"
       "Example: mocap eval out/track --groundtruth out/walk_ring6");
   return [options]() {
@@ -196,6 +197,9 @@ CommandRunner DefineEval(CLI::App* command) {
     std::printf("  %-34s %10.1f\n", "MPJPE (mm)", evaluation.mpjpe_mm);
     std::printf("  %-34s %10.1f\n", "PA-MPJPE (mm)", evaluation.pa_mpjpe_mm);
     std::printf("  %-34s %10.1f\n", "bone length error (mm)", evaluation.bone_length_error_mm);
+    std::printf("  %-34s %10.1f", "flexion error (deg)", evaluation.flexion_error_deg);
+    for (const auto& [joint, error] : evaluation.flexion_errors_deg) std::printf(" %s %.1f", joint.c_str(), error);
+    std::printf("\n");
     std::printf("  %-34s %10.2f\n", "acceleration error (mm/frame^2)", evaluation.acceleration_error_mm);
     std::printf("  %-34s %10.1f (ground truth %.1f)\n", "jitter (m/s^3)", evaluation.jitter_track,
                 evaluation.jitter_groundtruth);

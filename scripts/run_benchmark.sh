@@ -9,7 +9,7 @@ dir=${1:-out/benchmark}
 shift || true
 mocap=${MOCAP:-build/app/mocap}  # another build: MOCAP=path/to/mocap
 [ -d "$dir" ] || scripts/make_benchmark.sh "$dir"
-printf "%-26s %7s %9s %9s %10s %9s %7s %9s %9s\n" sequence frames MPJPE PA-MPJPE bone_len skate ok solve_ms single_ms
+printf "%-26s %7s %9s %9s %10s %8s %9s %7s %9s %9s\n" sequence frames MPJPE PA-MPJPE bone_len flex_deg skate ok solve_ms single_ms
 for sequence in "$dir"/*/; do
   sequence=${sequence%/}
   # Only sequences (scripts/physics_benchmark.sh leaves its tracks beside them).
@@ -26,9 +26,10 @@ for sequence in "$dir"/*/; do
     /^  MPJPE/ { mpjpe = $3 }
     /^  PA-MPJPE/ { pa = $3 }
     /bone length error/ { bone = $5 }
+    /flexion error/ { flex = $4 }
     /foot skate/ { skate = $4 }
-    END { printf "%-26s %7s %9s %9s %10s %9s %7s %9s %9s\n", name, total, mpjpe, pa, bone, skate, scored, solve, single }
+    END { printf "%-26s %7s %9s %9s %10s %8s %9s %7s %9s %9s\n", name, total, mpjpe, pa, bone, flex, skate, scored, solve, single }
   ' "$track.eval.txt"
 done
-echo "(mm; skate in mm per contact frame; ok = frames tracked with status ok; solve = ms per frame, the first"
+echo "(mm; flex_deg = knee, hip and elbow flexion angle error in degrees; skate in mm per contact frame; ok = frames tracked with status ok; solve = ms per frame, the first"
 echo " frame's search and the window included; single = median ms of the frames tracked one by one after the window)"

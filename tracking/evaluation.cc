@@ -95,6 +95,28 @@ Eigen::Matrix3Xd ProcrustesAligned(const Eigen::Matrix3Xd& points, const Eigen::
   return (scale * rotation * centred).colwise() + mean_target;
 }
 
+const std::vector<std::string>& FlexionJoints() {
+  static const std::vector<std::string> joints = {"LeftLeg", "LeftUpLeg", "LeftForeArm", "RightLeg", "RightUpLeg", "RightForeArm"};
+  return joints;
+}
+
+std::vector<std::string> FlexionCentres(const std::string& joint) {
+  const std::string side = joint.rfind("Left", 0) == 0 ? "Left" : "Right";
+  if (joint == side + "Leg") return {side + "UpLeg", side + "Leg", side + "Foot"};
+  if (joint == side + "ForeArm") return {side + "Arm", side + "ForeArm", side + "Hand"};
+  if (joint == side + "UpLeg") return {"Spine1", "Hips", side + "UpLeg", side + "Leg"};
+  return {};
+}
+
+double FlexionDeg(const Eigen::Matrix3Xd& centres) {
+  const Eigen::Index n = centres.cols();
+  if (n < 3) return kNaN;
+  const Eigen::Vector3d first = centres.col(1) - centres.col(0);
+  const Eigen::Vector3d second = centres.col(n - 1) - centres.col(n - 2);
+  const double cosine = first.normalized().dot(second.normalized());
+  return std::isfinite(cosine) ? std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / M_PI : kNaN;
+}
+
 Evaluation Evaluate(const GroundTruth& truth, const Track& track, const EvaluationOptions& options) {
   Evaluation result;
   const Eigen::Vector3d up = options.world_up.normalized();
@@ -179,6 +201,31 @@ Evaluation Evaluate(const GroundTruth& truth, const Track& track, const Evaluati
   }
   result.bone_length_error_mm = Mean(bone_errors);
 
+  // Flexion angles of the joints whose centres both have.
+  std::vector<double> flexion_errors;
+  for (const std::string& joint : FlexionJoints()) {
+    std::vector<int> columns;
+    for (const std::string& name : FlexionCentres(joint)) {
+      const auto found = std::find(result.joints.begin(), result.joints.end(), name);
+      if (found != result.joints.end()) columns.push_back(static_cast<int>(found - result.joints.begin()));
+    }
+    if (columns.size() != FlexionCentres(joint).size()) continue;
+    std::vector<double> errors;
+    for (int i = 0; i < num_frames; ++i) {
+      if (!tracked[i]) continue;
+      Eigen::Matrix3Xd got(3, columns.size()), want(3, columns.size());
+      for (size_t k = 0; k < columns.size(); ++k) {
+        got.col(static_cast<Eigen::Index>(k)) = tracked[i]->col(columns[k]);
+        want.col(static_cast<Eigen::Index>(k)) = expected[i]->col(columns[k]);
+      }
+      const double error = std::abs(FlexionDeg(got) - FlexionDeg(want));
+      if (std::isfinite(error)) errors.push_back(error);
+    }
+    result.flexion_errors_deg[joint] = Mean(errors);
+    flexion_errors.push_back(result.flexion_errors_deg[joint]);
+  }
+  result.flexion_error_deg = Mean(flexion_errors);
+
   // Differences over runs of consecutive scored frames.
   const double fps = truth.fps;
   std::vector<double> acceleration_errors, jerk_track, jerk_truth;
@@ -255,6 +302,8 @@ nlohmann::json EvaluationToJson(const Evaluation& evaluation) {
   for (const auto& [frame, status] : evaluation.failed_frames) failed.push_back({{"frame", frame}, {"status", status}});
   nlohmann::json bones = nlohmann::json::object();
   for (const auto& [bone, error] : evaluation.bone_length_errors_mm) bones[bone] = Finite(error);
+  nlohmann::json flexion = nlohmann::json::object();
+  for (const auto& [joint, error] : evaluation.flexion_errors_deg) flexion[joint] = Finite(error);
   return {{"joints", evaluation.joints},
           {"frames", evaluation.frames},
           {"scored_frames", evaluation.scored_frames},
@@ -264,6 +313,8 @@ nlohmann::json EvaluationToJson(const Evaluation& evaluation) {
           {"pa_mpjpe_mm", Finite(evaluation.pa_mpjpe_mm)},
           {"bone_length_error_mm", Finite(evaluation.bone_length_error_mm)},
           {"bone_length_errors_mm", bones},
+          {"flexion_error_deg", Finite(evaluation.flexion_error_deg)},
+          {"flexion_errors_deg", flexion},
           {"acceleration_error_mm_per_frame2", Finite(evaluation.acceleration_error_mm)},
           {"jitter_m_per_s3", {{"track", Finite(evaluation.jitter_track)}, {"groundtruth", Finite(evaluation.jitter_groundtruth)}}},
           {"foot_skate_mm_per_frame", {{"track", Finite(evaluation.foot_skate_mm)}, {"groundtruth", Finite(evaluation.foot_skate_groundtruth_mm)}}},

@@ -56,6 +56,11 @@ struct Evaluation {
   // Mean |track length − true length| over bones both name, and per bone (mm); NaN when none.
   double bone_length_error_mm = 0;
   std::map<std::string, double> bone_length_errors_mm;
+  // Mean |track angle − true angle| of the knees, hips and elbows (FlexionDeg) over scored
+  // frames, by joint (LeftLeg, LeftUpLeg, LeftForeArm and the right ones), and over those (deg);
+  // NaN when the joints are missing.
+  double flexion_error_deg = 0;
+  std::map<std::string, double> flexion_errors_deg;
   // Mean norm of the difference of second differences (mm per frame²), over joints and frames
   // whose neighbours are scored too.
   double acceleration_error_mm = 0;
@@ -77,6 +82,18 @@ Evaluation Evaluate(const GroundTruth& truth, const Track& track, const Evaluati
 
 // The report as JSON (every field above, per joint and per frame).
 nlohmann::json EvaluationToJson(const Evaluation& evaluation);
+
+// The flexion joints scored and plotted: knees (LeftLeg), hips (LeftUpLeg), elbows
+// (LeftForeArm), left then right.
+const std::vector<std::string>& FlexionJoints();
+// The joint centres whose first and last segments meet at a flexion joint: the knee's thigh
+// (LeftUpLeg to LeftLeg) and shin (to LeftFoot), the elbow's upper arm (LeftArm to LeftForeArm)
+// and forearm (to LeftHand), the hip's trunk downwards (Spine1 to Hips) and thigh (LeftUpLeg to
+// LeftLeg); empty for any other joint.
+std::vector<std::string> FlexionCentres(const std::string& joint);
+// The angle (degrees, 0 = straight) between the first and the last segment through `centres`
+// (3 x n, n ≥ 3; as FlexionCentres lists them); NaN for a degenerate segment.
+double FlexionDeg(const Eigen::Matrix3Xd& centres);
 
 // Similarity (rotation, translation, scale) Procrustes alignment of `points` onto `target`
 // (both 3 x N); returns the aligned points.

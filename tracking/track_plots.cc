@@ -32,27 +32,19 @@ std::vector<double> FrameNumbers(const ExportTrack& track) {
 }  // namespace
 
 std::vector<double> FlexionAnglesDeg(const JointSeries& series, const std::string& joint) {
-  // The three points whose two segments meet at the joint: (a → b) then (b → c); for the hip the
-  // first segment is the trunk's downward direction.
-  const std::string side = joint.rfind("Left", 0) == 0 ? "Left" : "Right";
-  std::vector<std::string> points;
-  if (joint == side + "Leg") points = {side + "UpLeg", side + "Leg", side + "Foot"};
-  if (joint == side + "ForeArm") points = {side + "Arm", side + "ForeArm", side + "Hand"};
-  if (joint == side + "UpLeg") points = {"Spine1", "Hips", side + "UpLeg", side + "Leg"};
   std::vector<int> columns;
-  for (const std::string& name : points) {
+  const std::vector<std::string> centres = FlexionCentres(joint);
+  for (const std::string& name : centres) {
     const auto found = std::find(series.joint_names.begin(), series.joint_names.end(), name);
     if (found == series.joint_names.end()) return std::vector<double>(series.frames.size(), kNaN);
     columns.push_back(static_cast<int>(found - series.joint_names.begin()));
   }
   if (columns.empty()) return std::vector<double>(series.frames.size(), kNaN);
   std::vector<double> angles;
+  Eigen::Matrix3Xd points(3, static_cast<Eigen::Index>(columns.size()));
   for (const Eigen::Matrix3Xd& joints : series.joints_m) {
-    const size_t n = columns.size();
-    const Eigen::Vector3d first = joints.col(columns[1]) - joints.col(columns[0]);
-    const Eigen::Vector3d second = joints.col(columns[n - 1]) - joints.col(columns[n - 2]);
-    const double cosine = first.normalized().dot(second.normalized());
-    angles.push_back(std::isfinite(cosine) ? std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / M_PI : kNaN);
+    for (size_t k = 0; k < columns.size(); ++k) points.col(static_cast<Eigen::Index>(k)) = joints.col(columns[k]);
+    angles.push_back(FlexionDeg(points));
   }
   return angles;
 }

@@ -16,10 +16,8 @@
 namespace mocap {
 
 // Flexion angles (degrees, 0 = straight) of the knees, elbows and hips measured from the joint
-// centres alone, so a track and a ground truth compare: the knee is the angle between thigh
-// (LeftUpLeg head to LeftLeg head) and shin (to LeftFoot), the elbow between upper arm (LeftArm
-// to LeftForeArm) and forearm (to LeftHand), the hip between the trunk's downward direction
-// (Spine1 to Hips) and the thigh; gaps where a frame has no pose. The plot stacks a panel per
+// centres alone (FlexionDeg of FlexionCentres, evaluation.h), so a track and a ground truth
+// compare; gaps where a frame has no pose. The plot stacks a panel per
 // joint (knee, hip, elbow), left and right, with `truth` (may be null) in paler colours.
 std::vector<double> FlexionAnglesDeg(const JointSeries& series, const std::string& joint);
 cv::Mat JointAnglePlot(const JointSeries& series, const JointSeries* truth);

@@ -99,6 +99,40 @@ TEST(EvaluationTest, GaussianNoiseGivesItsExpectedError) {
   EXPECT_GT(result.acceleration_error_mm, 20);
 }
 
+TEST(EvaluationTest, ElbowBentFurtherThanTheTruthGivesItsFlexionError) {
+  // An arm whose elbow bends 30 degrees in the truth and 50 in the track; the walker has no
+  // elbows, knees or hips to score.
+  GroundTruth truth;
+  truth.fps = 30;
+  truth.joint_names = {"LeftArm", "LeftForeArm", "LeftHand"};
+  const auto arm = [](double flexion_deg) {
+    const double angle = flexion_deg * M_PI / 180;
+    Eigen::Matrix3Xd joints(3, 3);
+    joints.col(0) << 0, 0, 1.4;
+    joints.col(1) << 0, 0, 1.1;
+    joints.col(2) = joints.col(1) + 0.25 * Eigen::Vector3d(std::sin(angle), 0, -std::cos(angle));
+    return joints;
+  };
+  for (int f = 0; f < 10; ++f) {
+    GroundTruthFrame frame;
+    frame.frame = f;
+    frame.joints_m = arm(30);
+    truth.frames.push_back(frame);
+  }
+  const Eigen::Matrix3Xd bent = arm(50);
+  const Evaluation result = Evaluate(truth, TrackOf(truth, [&](int, int j, const Eigen::Vector3d&) {
+                                       return Eigen::Vector3d(bent.col(j));
+                                     }),
+                                     {});
+  ASSERT_EQ(result.flexion_errors_deg.size(), 1u);
+  EXPECT_NEAR(result.flexion_errors_deg.at("LeftForeArm"), 20.0, 1e-9);
+  EXPECT_NEAR(result.flexion_error_deg, 20.0, 1e-9);
+  const GroundTruth walker = Walker(10);
+  const Evaluation none = Evaluate(walker, TrackOf(walker, [](int, int, const Eigen::Vector3d& p) { return p; }), {});
+  EXPECT_TRUE(none.flexion_errors_deg.empty());
+  EXPECT_TRUE(std::isnan(none.flexion_error_deg));
+}
+
 TEST(EvaluationTest, ProcrustesRemovesASimilarityTransform) {
   const GroundTruth truth = Walker(30);
   const Eigen::Matrix3d rotation = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
