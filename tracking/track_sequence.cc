@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <map>
 #include <memory>
 
@@ -126,29 +127,49 @@ SequenceTrackStats TrackSequence(const TrackJob& job, const BodyModel& model, co
     if (held_out != holdout_views.end()) holdout_views.erase(held_out);
     progress.Advance(1);
   };
-  for (int frame = job.first_frame; frame < last; ++frame) {
-    auto stage = std::chrono::steady_clock::now();
-    std::vector<std::unique_ptr<SilhouetteView>> loaded(cameras.size());
-    std::vector<std::pair<std::string, std::string>> problems(cameras.size());  // kind, detail
+  // A frame's masks read and made into views (off the fitting thread); a problem per camera
+  // (kind, detail) where its mask is missing or of the wrong size.
+  struct LoadedFrame {
+    std::vector<std::unique_ptr<SilhouetteView>> views;
+    std::vector<std::pair<std::string, std::string>> problems;
+    double milliseconds = 0;
+  };
+  const auto load = [&](int frame) {
+    const auto stage = std::chrono::steady_clock::now();
+    LoadedFrame loaded;
+    loaded.views.resize(cameras.size());
+    loaded.problems.resize(cameras.size());
     ParallelFor(static_cast<int>(cameras.size()), options.threads, [&](int i) {
       const Camera& camera = full.cameras[cameras[i]];
       const Camera& small = working.cameras[cameras[i]];
       const fs::path path = MaskFile(masks, camera.name, frame);
       cv::Mat mask = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+      std::pair<std::string, std::string>& problem = loaded.problems[i];
       if (mask.empty()) {
-        problems[i] = {"mask missing or unreadable", path.string()};
+        problem = {"mask missing or unreadable", path.string()};
       } else if (mask.cols != camera.intrinsics.width_px || mask.rows != camera.intrinsics.height_px) {
-        problems[i] = {"mask of another size than the calibration's " + std::to_string(camera.intrinsics.width_px) + "x" +
-                           std::to_string(camera.intrinsics.height_px),
-                       path.string() + ": " + std::to_string(mask.cols) + "x" + std::to_string(mask.rows)};
+        problem = {"mask of another size than the calibration's " + std::to_string(camera.intrinsics.width_px) + "x" +
+                       std::to_string(camera.intrinsics.height_px),
+                   path.string() + ": " + std::to_string(mask.cols) + "x" + std::to_string(mask.rows)};
       }
-      if (problems[i].first.empty()) {
+      if (problem.first.empty()) {
         cv::resize(mask, mask, cv::Size(small.intrinsics.width_px, small.intrinsics.height_px), 0, 0, cv::INTER_AREA);
       } else {
         mask = cv::Mat(small.intrinsics.height_px, small.intrinsics.width_px, CV_8U, cv::Scalar(0));
       }
-      loaded[i] = std::make_unique<SilhouetteView>(small, mask, options.contour_samples);
+      loaded.views[i] = std::make_unique<SilhouetteView>(small, mask, options.contour_samples);
     });
+    loaded.milliseconds = MillisecondsSince(stage);
+    return loaded;
+  };
+  std::future<LoadedFrame> next;
+  if (job.first_frame < last) next = std::async(std::launch::async, load, job.first_frame);
+  for (int frame = job.first_frame; frame < last; ++frame) {
+    LoadedFrame current = next.get();
+    // The next frame's masks are read while this one is fitted (the fit runs on one core).
+    if (frame + 1 < last) next = std::async(std::launch::async, load, frame + 1);
+    std::vector<std::unique_ptr<SilhouetteView>>& loaded = current.views;
+    const std::vector<std::pair<std::string, std::string>>& problems = current.problems;
     std::vector<SilhouetteView> views;
     for (size_t i = 0; i < loaded.size(); ++i) {
       if (static_cast<int>(i) == holdout) {
@@ -161,7 +182,7 @@ SequenceTrackStats TrackSequence(const TrackJob& job, const BodyModel& model, co
         writer.Problems().Add(full.cameras[cameras[i]].name, problems[i].first, problems[i].second, frame);
       }
     }
-    writer.AddReadMilliseconds(MillisecondsSince(stage));
+    writer.AddReadMilliseconds(current.milliseconds);
 
     for (const TrackedFrame& tracked : tracker.Track(frame, std::move(views))) write(tracked);
   }
