@@ -11,13 +11,19 @@ namespace {
 
 constexpr double kRadiansPerDegree = M_PI / 180.0;
 
-// {"type": "ball"|"hinge"|"fixed", "axis": [x, y, z], "limits_deg": [[min, max], ...], "twist_prior": bool, "bend_prior": bool}
+// {"type": "ball"|"hinge"|"fixed", "axis": [x, y, z] | "rest_bend", "limits_deg": [[min, max], ...], "twist_prior": bool, "bend_prior": bool}
 JointSpec ReadJointSpec(JsonObjectReader reader) {
   JointSpec joint;
   reader.ReadEnum<JointType>(
       "type", {{"ball", JointType::kBall}, {"hinge", JointType::kHinge}, {"fixed", JointType::kFixed}},
       &joint.type);
-  if (reader.Has("axis")) {
+  if (reader.Has("axis") && reader.Raw("axis").is_string()) {
+    std::string axis;
+    reader.Read("axis", &axis);
+    CheckValue(axis == "rest_bend", reader, "axis", "expected [x, y, z] or \"rest_bend\", got \"" + axis + "\"");
+    CheckValue(joint.type == JointType::kHinge, reader, "axis", "only a hinge has an axis");
+    joint.axis_from_rest_bend = true;
+  } else if (reader.Has("axis")) {
     std::vector<double> axis;
     reader.Read("axis", &axis);
     CheckValue(axis.size() == 3, reader, "axis", "expected 3 numbers");
@@ -52,6 +58,11 @@ JointSpec ReadJointSpec(JsonObjectReader reader) {
   if (reader.Has("bend_prior")) {
     reader.Read("bend_prior", &joint.bend_prior);
     CheckValue(!joint.bend_prior || joint.type == JointType::kHinge, reader, "bend_prior", "only a hinge has a bend prior");
+  }
+  if (reader.Has("relaxed_deg")) {
+    reader.Read("relaxed_deg", &joint.relaxed_rad);
+    CheckValue(joint.type == JointType::kHinge, reader, "relaxed_deg", "only a hinge has a relaxed angle");
+    joint.relaxed_rad *= kRadiansPerDegree;
   }
   reader.Finish();
   return joint;
@@ -138,11 +149,31 @@ Rig::Rig(const BodyModel& model, const RigConfig& config) {
       joints_[bone].type = JointType::kFixed;
       continue;  // the root turns through the root rotation
     }
+    if (joints_[bone].axis_from_rest_bend) SetAxisFromRestBend(model, bone, config);
     if (joints_[bone].NumParameters() > 0) {
       offsets_[bone] = num_parameters_;
       num_parameters_ += joints_[bone].NumParameters();
     }
   }
+}
+
+void Rig::SetAxisFromRestBend(const BodyModel& model, int bone, const RigConfig& config) {
+  JointSpec& joint = joints_[bone];
+  const Eigen::Matrix3d model_from_bone = model.RestRotation(bone).toRotationMatrix();
+  const Eigen::Vector3d parent_direction = model.RestRotation(model.Tree().Parent(bone)).toRotationMatrix().col(1);
+  const Eigen::Vector3d direction = model_from_bone.col(1);
+  const Eigen::Vector3d normal = parent_direction.cross(direction);
+  // Below a degree of rest bend the plane of the bend is not defined.
+  if (normal.norm() < std::sin(kRadiansPerDegree)) {
+    throw InputError((config.source.empty() ? std::string("rig") : config.source) + ": bones: " +
+                     model.Tree().Name(bone) + ": axis \"rest_bend\": model '" + model.Name() +
+                     "' is straight there at rest; give the axis as [x, y, z]");
+  }
+  // A positive turn about parent × bone carries the bone further from its parent's direction.
+  joint.hinge_axis = model_from_bone.transpose() * normal.normalized();
+  joint.straight_rad = -std::atan2(normal.norm(), parent_direction.dot(direction));
+  for (double& limit : joint.min_rad) limit += joint.straight_rad;
+  for (double& limit : joint.max_rad) limit += joint.straight_rad;
 }
 
 std::vector<int> Rig::TwistParameters() const {
@@ -159,6 +190,14 @@ std::vector<int> Rig::BendParameters() const {
     if (joints_[bone].type == JointType::kHinge && joints_[bone].bend_prior && offsets_[bone] >= 0) indices.push_back(offsets_[bone]);
   }
   return indices;
+}
+
+Eigen::VectorXd Rig::NeutralParameters() const {
+  Eigen::VectorXd parameters = Eigen::VectorXd::Zero(num_parameters_);
+  for (size_t bone = 0; bone < joints_.size(); ++bone) {
+    if (joints_[bone].type == JointType::kHinge && offsets_[bone] >= 0) parameters[offsets_[bone]] = joints_[bone].straight_rad + joints_[bone].relaxed_rad;
+  }
+  return parameters;
 }
 
 Pose Rig::ToPose(const Eigen::VectorXd& parameters) const {

@@ -26,6 +26,16 @@ struct JointSpec {
   JointType type = JointType::kBall;
   // Hinge axis in the bone's rest frame (unit); used by kHinge only.
   Eigen::Vector3d hinge_axis = Eigen::Vector3d::UnitX();
+  // Hinges only ("axis": "rest_bend" in a rig config): the axis is the one about which the rest
+  // skeleton bends this bone away from its parent (normal to both bones' rest directions), found
+  // by the Rig for its model. The config's limits then count from the bone lined up with its
+  // parent (straight), positive further into the rest bend, and the Rig shifts them to angles
+  // from the rest pose. A model's rest elbow may be bent by tens of degrees, so limits written
+  // for a straight rest would keep its arms from straightening.
+  bool axis_from_rest_bend = false;
+  // The hinge angle (from the rest pose) at which the bone lines up with its parent: set by the
+  // Rig for an axis from the rest bend, 0 otherwise.
+  double straight_rad = 0;
   // Limits per parameter in radians: 3 for a ball (a box on the axis-angle components), 1 for a
   // hinge; empty means unlimited.
   std::vector<double> min_rad;
@@ -35,11 +45,14 @@ struct JointSpec {
   // thigh or the spine twist, so without it the pelvis can turn away from the chest while the
   // thighs twist back.
   bool twist_prior = false;
-  // Hinges only: the tracker keeps this joint near straight (angle 0) with a soft prior
+  // Hinges only: the tracker keeps this joint near straight (straight_rad) with a soft prior
   // (TrackerOptions::bend_prior_weight). An elbow folded in front of the chest hides its forearm
   // inside the torso's silhouette, where it costs nothing, so without a pull the other way a
   // fit that loses an arm folds it there.
   bool bend_prior = false;
+  // Hinges only: the angle the bend prior holds the joint near, from straight ("relaxed_deg");
+  // a relaxed elbow is bent by some 20-30 degrees.
+  double relaxed_rad = 0;
 
   int NumParameters() const;
   bool Check() const;  // logs each violated constraint and returns false
@@ -61,7 +74,7 @@ RigConfig ReadRigConfig(const std::filesystem::path& path);
 class Rig {
  public:
   // Resolves `config` against `model`'s bones; throws InputError when the config names a bone
-  // the model does not have.
+  // the model does not have, or asks for the rest bend's axis where the rest skeleton is straight.
   Rig(const BodyModel& model, const RigConfig& config);
 
   int NumParameters() const { return num_parameters_; }
@@ -104,8 +117,14 @@ class Rig {
   std::vector<int> TwistParameters() const;
   // Indices of the parameters the bend prior holds: the angle of every hinge with bend_prior.
   std::vector<int> BendParameters() const;
+  // The parameters of the neutral pose the joint priors hold the joints near: the rest pose's
+  // zeros, but straight_rad for every hinge whose axis comes from the rest bend.
+  Eigen::VectorXd NeutralParameters() const;
 
  private:
+  // Resolves a hinge's "rest_bend" axis against the model and shifts its limits (JointSpec).
+  void SetAxisFromRestBend(const BodyModel& model, int bone, const RigConfig& config);
+
   std::vector<JointSpec> joints_;
   std::vector<int> offsets_;
   int root_ = 0;

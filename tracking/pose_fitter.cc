@@ -58,7 +58,7 @@ ceres::CostFunction* NewJointPrior(const Rig& rig, const TrackerOptions& options
   for (int index : rig.TwistParameters()) weights[index] = options.twist_prior_weight;
   for (int index : rig.BendParameters()) weights[index] = options.bend_prior_weight;
   if (!(weights.maxCoeff() > 0)) return nullptr;
-  return new PriorResidual(Eigen::VectorXd::Zero(rig.NumParameters()), weights);
+  return new PriorResidual(rig.NeutralParameters(), weights);
 }
 
 PoseFitter::PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options)

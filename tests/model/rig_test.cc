@@ -1,6 +1,7 @@
 #include "model/rig.h"
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -8,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "model/skinning.h"
 #include "tests/model/test_models.h"
 
 namespace mocap {
@@ -46,6 +48,57 @@ TEST(RigTest, CmuRigResolvesAgainstTheHumanoid) {
   std::sort(bends.begin(), bends.end());
   std::sort(elbows.begin(), elbows.end());
   EXPECT_EQ(bends, elbows);
+}
+
+// The angle (degrees) between a bone's direction and its parent's in a pose.
+double BendDeg(const BodyModel& model, const Rig& rig, const Eigen::VectorXd& parameters, int bone) {
+  std::vector<RigidTransformd> rest(model.NumBones()), posed(model.NumBones());
+  RestSkeleton(model, model.MeanBoneLengths().data(), rest.data());
+  const Pose pose = rig.ToPose(parameters);
+  ForwardKinematics(model, rest.data(), pose.root_translation_m.data(), pose.root_rotation_rad.data(),
+                    pose.bone_rotations_rad.data(), posed.data());
+  const Eigen::Vector3d parent = posed[model.Tree().Parent(bone)].rotation * Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d direction = posed[bone].rotation * Eigen::Vector3d::UnitY();
+  return std::atan2(parent.cross(direction).norm(), parent.dot(direction)) * 180 / M_PI;
+}
+
+TEST(RigTest, ElbowsTurnInTheRestBendCountedFromStraight) {
+  const BodyModel& model = testing::SmallBody();
+  // The shipped rig with the elbows' axis from the rest bend, relaxed at 25 degrees (as
+  // "axis": "rest_bend", "relaxed_deg": 25 in the file).
+  RigConfig config = ReadRigConfig(kCmuRig);
+  for (const char* name : {"LeftForeArm", "RightForeArm"}) {
+    config.joints.at(name).axis_from_rest_bend = true;
+    config.joints.at(name).relaxed_rad = 25 * M_PI / 180;
+  }
+  const Rig rig(model, config);
+  Eigen::VectorXd lower, upper;
+  rig.Bounds(&lower, &upper);
+  const Eigen::VectorXd neutral = rig.NeutralParameters();
+  for (const char* name : {"LeftForeArm", "RightForeArm"}) {
+    SCOPED_TRACE(name);
+    const int elbow = *model.Tree().Find(name);
+    const JointSpec& joint = rig.Joint(elbow);
+    ASSERT_TRUE(joint.axis_from_rest_bend);
+    const int offset = rig.ParameterOffset(elbow);
+    Eigen::VectorXd parameters = Eigen::VectorXd::Zero(rig.NumParameters());
+    const double rest_bend_deg = BendDeg(model, rig, parameters, elbow);
+    ASSERT_GT(rest_bend_deg, 5.0);  // the test body's rest elbows are bent
+    EXPECT_NEAR(joint.straight_rad * 180 / M_PI, -rest_bend_deg, 1e-9);
+    // The straight angle lines the forearm up with the upper arm; flexion opens in the same plane.
+    parameters[offset] = joint.straight_rad;
+    EXPECT_NEAR(BendDeg(model, rig, parameters, elbow), 0.0, 1e-6);
+    parameters[offset] = joint.straight_rad + M_PI / 2;
+    EXPECT_NEAR(BendDeg(model, rig, parameters, elbow), 90.0, 1e-6);
+    // The config's limits (-5, 160) and relaxed bend (25) count from straight.
+    EXPECT_NEAR(lower[offset], joint.straight_rad - 5 * M_PI / 180, 1e-12);
+    EXPECT_NEAR(upper[offset], joint.straight_rad + 160 * M_PI / 180, 1e-12);
+    EXPECT_NEAR(neutral[offset], joint.straight_rad + 25 * M_PI / 180, 1e-12);
+  }
+  // Every other parameter's neutral value is the rest pose's.
+  int nonzero = 0;
+  for (int i = 0; i < neutral.size(); ++i) nonzero += neutral[i] != 0;
+  EXPECT_EQ(nonzero, 2);
 }
 
 TEST(RigTest, ParametersAndPosesConvertBothWays) {
@@ -99,6 +152,15 @@ TEST(RigTest, BadConfigsNameFileAndKey) {
   EXPECT_THAT(ConfigError(R"({"bones": {"LeftUpLeg": {"type": "ball", "twist_prior": 1}}})"), HasSubstr("twist_prior"));
   EXPECT_THAT(ConfigError(R"({"bones": {"LeftArm": {"type": "ball", "bend_prior": true}}})"),
               HasSubstr("bones: LeftArm: bend_prior: only a hinge has a bend prior"));
+  EXPECT_THAT(ConfigError(R"({"bones": {"LeftLeg": {"type": "hinge", "axis": "bent"}}})"),
+              HasSubstr("bones: LeftLeg: axis: expected [x, y, z] or \"rest_bend\", got \"bent\""));
+  EXPECT_THAT(ConfigError(R"({"bones": {"LeftArm": {"type": "ball", "axis": "rest_bend"}}})"),
+              HasSubstr("only a hinge has an axis"));
+  EXPECT_THAT(ConfigError(R"({"bones": {"LeftArm": {"type": "ball", "relaxed_deg": 20}}})"),
+              HasSubstr("bones: LeftArm: relaxed_deg: only a hinge has a relaxed angle"));
+  // The test body's neck is straight at rest: its bend has no plane.
+  EXPECT_THAT(ConfigError(R"({"bones": {"Neck1": {"type": "hinge", "axis": "rest_bend"}}})"),
+              HasSubstr("mocap_bad_rig.json: bones: Neck1: axis \"rest_bend\": model"));
   EXPECT_THAT(ConfigError(R"({"bone": {}})"), HasSubstr("unknown key 'bone'"));
 }
 
