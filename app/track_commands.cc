@@ -105,7 +105,8 @@ CommandRunner DefineTrack(CLI::App* command) {
   command->footer(
       "Fits the body model to every frame's silhouettes (masks/, or those of mocap silhouettes), finding the\n"
       "person on the first frame without an initial pose. The first window_frames frames (configs/tracker.json)\n"
-      "are tracked from two headings and the better kept; bone lengths and shape are fitted over them, and\n"
+      "are tracked from up to four headings (a quarter turn apart) and the best kept; bone lengths and shape\n"
+      "are fitted over them, and\n"
       "they are written together; then one JSON per frame as it goes.\n"
       "With --physics each frame also has \"contacts\" (feet and hands, inferred from the motion with one frame\n"
       "of lag) and the fit includes the physics prior (tracking/physics_prior.h, weights in configs/physics.json).\n"

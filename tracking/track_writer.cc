@@ -229,6 +229,16 @@ SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& o
                                       [v](const Tracker::LeftOutView& view) { return view.view == static_cast<int>(v); });
     if (!left_out) cameras_used.push_back(setup_.camera_names[v]);
   }
+  nlohmann::json windows = nlohmann::json::array();
+  for (const Tracker::WindowDecision& decision : tracker.WindowDecisions()) {
+    nlohmann::json hypotheses = nlohmann::json::array();
+    for (const Tracker::WindowHypothesis& hypothesis : decision.hypotheses) {
+      hypotheses.push_back({{"facing", {hypothesis.facing.x(), hypothesis.facing.y(), hypothesis.facing.z()}},
+                            {"cost", hypothesis.cost},
+                            {"chosen", hypothesis.chosen}});
+    }
+    windows.push_back({{"first_frame", decision.first_frame}, {"frames", decision.frames}, {"hypotheses", hypotheses}});
+  }
   nlohmann::json summary = {
       {"model", model_.Name()},
       {"fps", setup_.fps},
@@ -254,6 +264,7 @@ SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& o
                                                               : nlohmann::json(nullptr)},
         {"solve_ms_mean", stats.single_solve_ms_mean >= 0 ? nlohmann::json(stats.single_solve_ms_mean)
                                                           : nlohmann::json(nullptr)}}},
+      {"windows", windows},
       {"seconds", stats.seconds},
       {"failed_frames", failed_},
       {"input_problems", input_problems}};

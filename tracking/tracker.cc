@@ -37,9 +37,13 @@ Eigen::Vector3d Facing(const BodyModel& model, const Eigen::VectorXd& parameters
 
 bool Cheaper(const PoseFitResult& a, const PoseFitResult& b) { return a.cost < b.cost; }
 
-// Whether `fit` faces at least 90° away from `facing` (Facing of another fit).
-bool FacesAway(const BodyModel& model, const PoseFitResult& fit, const Eigen::Vector3d& facing, const Eigen::Vector3d& up) {
-  return Facing(model, fit.parameters, up).dot(facing) < 0;
+// The quarter turn about `up` nearest to the turn from `facing` (Facing of another fit) to the
+// way `fit` faces: 0 within 45° of it, 2 about half a turn away, 1 and 3 turned across to
+// either side.
+int HeadingQuarter(const BodyModel& model, const PoseFitResult& fit, const Eigen::Vector3d& facing, const Eigen::Vector3d& up) {
+  const Eigen::Vector3d other = Facing(model, fit.parameters, up);
+  const double turn = std::atan2(facing.cross(other).dot(up), facing.dot(other));
+  return static_cast<int>(std::lround(turn / (M_PI / 2))) & 3;
 }
 
 }  // namespace
@@ -163,24 +167,29 @@ std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const Silhouett
   std::vector<PoseFitResult> kept(fits.begin(), fits.begin() + static_cast<std::ptrdiff_t>(contenders));
   std::sort(kept.begin(), kept.end(), Cheaper);
   const Eigen::Vector3d facing = Facing(model_, kept.front().parameters, world_up_);
-  const auto faces_away = [&](const PoseFitResult& fit) { return FacesAway(model_, fit, facing, world_up_); };
-  if (std::none_of(kept.begin(), kept.end(), faces_away)) {
-    const auto away = std::find_if(fits.begin() + static_cast<std::ptrdiff_t>(contenders), fits.end(), faces_away);
-    if (away != fits.end()) {
-      refit(&*away);
-      kept.push_back(*away);
+  for (int quarter = 1; quarter < 4; ++quarter) {
+    const auto in_quarter = [&](const PoseFitResult& fit) { return HeadingQuarter(model_, fit, facing, world_up_) == quarter; };
+    if (std::any_of(kept.begin(), kept.end(), in_quarter)) continue;
+    const auto other = std::find_if(fits.begin() + static_cast<std::ptrdiff_t>(contenders), fits.end(), in_quarter);
+    if (other != fits.end()) {
+      refit(&*other);
+      kept.push_back(*other);
     }
   }
+  std::sort(kept.begin(), kept.end(), Cheaper);
   return kept;
 }
 
-std::vector<PoseFitResult> Tracker::TwoHeadings(std::vector<PoseFitResult> contenders) const {
+std::vector<PoseFitResult> Tracker::HeadingPerQuarter(std::vector<PoseFitResult> contenders) const {
   std::stable_sort(contenders.begin(), contenders.end(), Cheaper);
   std::vector<PoseFitResult> kept = {contenders.front()};
   const Eigen::Vector3d facing = Facing(model_, kept.front().parameters, world_up_);
-  const auto away = std::find_if(contenders.begin(), contenders.end(),
-                                 [&](const PoseFitResult& fit) { return FacesAway(model_, fit, facing, world_up_); });
-  if (away != contenders.end()) kept.push_back(*away);
+  for (int quarter = 1; quarter < 4; ++quarter) {
+    const auto other = std::find_if(contenders.begin(), contenders.end(), [&](const PoseFitResult& fit) {
+      return HeadingQuarter(model_, fit, facing, world_up_) == quarter;
+    });
+    if (other != contenders.end()) kept.push_back(*other);
+  }
   return kept;
 }
 
@@ -376,7 +385,7 @@ void Tracker::StartWindow(int frame, std::vector<SilhouetteView> views) {
       iterations += fit.iterations;
     }
   }
-  found = TwoHeadings(std::move(found));
+  found = HeadingPerQuarter(std::move(found));
   hypotheses_.clear();
   for (PoseFitResult& fit : found) {
     const PoseFitResult refined = fitter_->Fit(usable, fit.parameters, fit.parameters, 0.0, options_.max_iterations);
@@ -414,11 +423,16 @@ std::vector<TrackedFrame> Tracker::DecideWindow() {
   const auto start = std::chrono::steady_clock::now();
   const auto best = std::min_element(hypotheses_.begin(), hypotheses_.end(),
                                      [](const Hypothesis& a, const Hypothesis& b) { return a.total_cost < b.total_cost; });
+  WindowDecision decision;
+  decision.first_frame = held_.front().frame;
+  decision.frames = static_cast<int>(held_.size());
   for (const Hypothesis& hypothesis : hypotheses_) {
     const Eigen::Vector3d facing = Facing(model_, hypothesis.parameters.front(), world_up_);
     spdlog::debug("window of {} frames: hypothesis facing ({:.2f}, {:.2f}, {:.2f}) costs {:.1f}{}", held_.size(), facing.x(),
                   facing.y(), facing.z(), hypothesis.total_cost, &hypothesis == &*best ? " (chosen)" : "");
+    decision.hypotheses.push_back(WindowHypothesis{facing, hypothesis.total_cost, &hypothesis == &*best});
   }
+  window_decisions_.push_back(std::move(decision));
   Hypothesis chosen = *best;
   if (!body_fitted_ && options_.body_frames > 0) {
     // Frames spread evenly over the window, the first and the last included.

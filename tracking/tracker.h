@@ -41,7 +41,7 @@ struct TrackedFrame {
   // "ok", "lost" (silhouette agreement collapsed), "no silhouette" (no usable view).
   std::string status = "ok";
   bool initialised = false;  // the person was found afresh on this frame
-  bool windowed = false;     // tracked in a window (two headings, the body fitted), not on its own
+  bool windowed = false;     // tracked in a window (several headings, the body fitted), not on its own
   double cost = 0;
   int iterations = 0;
   int views = 0;
@@ -110,6 +110,21 @@ class Tracker {
   };
   const std::vector<LeftOutView>& LeftOutViews() const { return left_out_; }
 
+  // A decided window's hypotheses (HeadingPerQuarter): the way each faced on the window's first
+  // frame (horizontal, unit) and its cost summed over the window; the cheapest was kept.
+  struct WindowHypothesis {
+    Eigen::Vector3d facing = Eigen::Vector3d::Zero();
+    double cost = 0;
+    bool chosen = false;
+  };
+  struct WindowDecision {
+    int first_frame = 0;
+    int frames = 0;
+    std::vector<WindowHypothesis> hypotheses;
+  };
+  // Every window decided so far (the first, and one per re-initialisation), in order.
+  const std::vector<WindowDecision>& WindowDecisions() const { return window_decisions_; }
+
   // The body being tracked: the model's mean until measured.
   const BodyShape& Shape() const { return shape_; }
   // The uniform bone-length scale measured on the first frame found (1 until then).
@@ -138,12 +153,15 @@ class Tracker {
   };
 
   // The contenders for the first frame's pose, cheapest first: the best init_contenders fits
-  // over headings and starts, each refitted with the arms lowered, and the best fit facing at
-  // least 90° away from the cheapest when none of them does.
+  // over headings and starts, each refitted with the arms lowered, and for each other quarter
+  // turn from the cheapest's heading (about half a turn away, or across to either side) that
+  // none of them faces, the best fit that does.
   std::vector<PoseFitResult> Initialise(const std::vector<const SilhouetteView*>& views, int* iterations) const;
-  // Of `contenders`, the cheapest and, when there is one, the cheapest facing at least 90° away
-  // from it.
-  std::vector<PoseFitResult> TwoHeadings(std::vector<PoseFitResult> contenders) const;
+  // Of `contenders`, the cheapest and the cheapest of each other quarter turn from its heading:
+  // the window's hypotheses. A standing body's silhouettes are nearly the same from the front
+  // and from the back, and a walker's first frame is often fitted cheaper turned across the
+  // walk with the legs split sideways; the window's motion tells them apart.
+  std::vector<PoseFitResult> HeadingPerQuarter(std::vector<PoseFitResult> contenders) const;
   // Refits `fit` with each arm in turn lowered to the side and straightened (LowerArms, once per
   // angle of options.arm_abductions_rad), keeping what costs least: a silhouette hardly tells an
   // arm hanging at the side from one raised or crossed in front of the body, and a fit that
@@ -188,6 +206,7 @@ class Tracker {
   bool body_fitted_ = false;
   bool cameras_checked_ = false;
   std::vector<LeftOutView> left_out_;
+  std::vector<WindowDecision> window_decisions_;
   std::unique_ptr<PoseFitter> fitter_;
   std::optional<Eigen::VectorXd> previous_, before_previous_;
   int previous_frame_ = 0, before_previous_frame_ = 0;  // their frame numbers (live runs skip dropped frames)

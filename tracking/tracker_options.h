@@ -59,18 +59,19 @@ struct TrackerOptions {
   // forward by this angle; 0 tries standing starts only.
   double init_stride_rad = 0.35;
   // The best this many of the initial fits are refitted with each arm lowered and ranked
-  // again before the two headings are kept (at least 1).
+  // again before the window's headings are kept (at least 1).
   int init_contenders = 6;
   // Body size: on the first frame found, bone lengths are scaled uniformly (ℓ = s·ℓ̄, the
   // template following through the model's length basis) by the best of candidate scales in
   // [1 − scale_range, 1 + scale_range], refined by a parabola; 0 keeps the model's mean body.
   double scale_range = 0.2;
   int scale_candidates = 9;
-  // The initial window: after the person is found, this many frames are tracked from each of the
-  // two headings that fit the first frame best (the best and the best about half a turn from
-  // it: a standing body's silhouettes are nearly the same from the front and from the back),
-  // and the hypothesis with the lower summed cost is kept; the window's frames are written
-  // once it is decided. 1 keeps the first frame's best heading at once.
+  // The initial window: after the person is found, this many frames are tracked from each of up
+  // to four headings that fit the first frame best (the best, and the best of each other quarter
+  // turn from it: a standing body's silhouettes are nearly the same from the front and from the
+  // back, and a walker's first frame may fit best turned across the walk), and the hypothesis
+  // with the lowest summed cost is kept; the window's frames are written once it is decided.
+  // 1 keeps the first frame's best heading at once.
   int window_frames = 15;
   // Bone lengths ℓ (left and right shared) and shape β are then fitted jointly with the poses
   // of this many frames spread over the window (0: the uniform scale only), alternating body

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -17,6 +18,7 @@
 #include "capture/sequence.h"
 #include "capture/sequence_render.h"
 #include "capture/silhouette.h"
+#include "core/config.h"
 #include "model/model_io.h"
 #include "model/pose_io.h"
 #include "model/retarget.h"
@@ -126,6 +128,48 @@ TEST(TrackerTest, FindsAWalkerInMidStrideFacingTheWayTheyWalk) {
   const Evaluation evaluation = Evaluate(ReadGroundTruth(folder / "seq"), ReadTrack(folder / "track"), {});
   std::printf("walker found in mid-stride: MPJPE %.1f mm\n", evaluation.mpjpe_mm);
   EXPECT_LT(evaluation.mpjpe_mm, 60.0);
+  fs::remove_all(folder);
+}
+
+// The initial window follows a heading in each quarter turn from the first frame's best (the
+// walker found in mid-stride), keeps the cheapest over the window, and summary.json says so.
+TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
+  const BodyModel& model = DefaultModel();
+  const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_window_test_" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  RenderRingWalk(folder / "seq", 40, 3, 4, 1.08);
+  TrackerOptions options = FastTrackerOptions();
+  options.window_frames = 3;
+  options.body_frames = 0;
+  TrackJob job;
+  job.sequence = folder / "seq";
+  job.out = folder / "track";
+  EXPECT_EQ(TrackSequence(job, model, DefaultRig(), options).tracked, 3);
+  const nlohmann::json summary = ReadJsonFile(folder / "track" / "summary.json");
+  ASSERT_EQ(summary.at("windows").size(), 1u);
+  const nlohmann::json& window = summary["windows"][0];
+  EXPECT_EQ(window.at("first_frame").get<int>(), 0);
+  EXPECT_EQ(window.at("frames").get<int>(), 3);
+  const nlohmann::json& hypotheses = window.at("hypotheses");
+  ASSERT_GE(hypotheses.size(), 3u);
+  std::vector<Eigen::Vector3d> facings;
+  double cheapest = std::numeric_limits<double>::infinity(), chosen_cost = -1;
+  int chosen = 0;
+  for (const nlohmann::json& hypothesis : hypotheses) {
+    const std::vector<double> facing = hypothesis.at("facing").get<std::vector<double>>();
+    facings.emplace_back(facing[0], facing[1], facing[2]);
+    cheapest = std::min(cheapest, hypothesis.at("cost").get<double>());
+    if (hypothesis.at("chosen").get<bool>()) {
+      ++chosen;
+      chosen_cost = hypothesis.at("cost").get<double>();
+    }
+  }
+  EXPECT_EQ(chosen, 1);
+  EXPECT_EQ(chosen_cost, cheapest);
+  // Pairwise at least about a quarter turn apart (each the best of its own quarter).
+  for (size_t a = 0; a < facings.size(); ++a) {
+    for (size_t b = a + 1; b < facings.size(); ++b) EXPECT_LT(facings[a].dot(facings[b]), std::cos(M_PI / 4) + 1e-9);
+  }
   fs::remove_all(folder);
 }
 
@@ -321,10 +365,12 @@ TEST(PoseFitterTest, JointPriorHoldsTheRigsTwistAndBendJoints) {
   const std::vector<int> twists = rig.TwistParameters(), bends = rig.BendParameters();
   ASSERT_FALSE(twists.empty());
   ASSERT_EQ(bends.size(), 2u) << "the elbows";
+  // The bend prior holds an elbow at its relaxed bend (Rig::NeutralParameters).
+  const Eigen::VectorXd neutral = rig.NeutralParameters();
   for (int i = 0; i < rig.NumParameters(); ++i) {
     const bool twist = std::find(twists.begin(), twists.end(), i) != twists.end();
     const bool bend = std::find(bends.begin(), bends.end(), i) != bends.end();
-    EXPECT_DOUBLE_EQ(residuals[i], twist ? 20.0 : bend ? 4.0 : 0.0) << "parameter " << i;
+    EXPECT_NEAR(residuals[i], twist ? 20.0 : bend ? 8 * (0.5 - neutral[i]) : 0.0, 1e-12) << "parameter " << i;
   }
 }
 
