@@ -100,19 +100,26 @@ const std::vector<std::string>& FlexionJoints() {
   return joints;
 }
 
-std::vector<std::string> FlexionCentres(const std::string& joint) {
+std::vector<int> FlexionColumns(const std::vector<std::string>& names, const std::string& joint) {
   const std::string side = joint.rfind("Left", 0) == 0 ? "Left" : "Right";
-  if (joint == side + "Leg") return {side + "UpLeg", side + "Leg", side + "Foot"};
-  if (joint == side + "ForeArm") return {side + "Arm", side + "ForeArm", side + "Hand"};
-  if (joint == side + "UpLeg") return {"Spine1", "Hips", side + "UpLeg", side + "Leg"};
-  return {};
+  std::vector<std::string> centres;
+  if (joint == side + "Leg") centres = {side + "UpLeg", side + "Leg", side + "Foot"};
+  if (joint == side + "ForeArm") centres = {side + "Arm", side + "ForeArm", side + "Hand"};
+  if (joint == side + "UpLeg") centres = {"Spine1", "Hips", side + "UpLeg", side + "Leg"};
+  std::vector<int> columns;
+  for (const std::string& name : centres) {
+    const auto found = std::find(names.begin(), names.end(), name);
+    if (found == names.end()) return {};
+    columns.push_back(static_cast<int>(found - names.begin()));
+  }
+  return columns;
 }
 
-double FlexionDeg(const Eigen::Matrix3Xd& centres) {
-  const Eigen::Index n = centres.cols();
+double FlexionDeg(const Eigen::Matrix3Xd& joints, const std::vector<int>& columns) {
+  const size_t n = columns.size();
   if (n < 3) return kNaN;
-  const Eigen::Vector3d first = centres.col(1) - centres.col(0);
-  const Eigen::Vector3d second = centres.col(n - 1) - centres.col(n - 2);
+  const Eigen::Vector3d first = joints.col(columns[1]) - joints.col(columns[0]);
+  const Eigen::Vector3d second = joints.col(columns[n - 1]) - joints.col(columns[n - 2]);
   const double cosine = first.normalized().dot(second.normalized());
   return std::isfinite(cosine) ? std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / M_PI : kNaN;
 }
@@ -204,21 +211,12 @@ Evaluation Evaluate(const GroundTruth& truth, const Track& track, const Evaluati
   // Flexion angles of the joints whose centres both have.
   std::vector<double> flexion_errors;
   for (const std::string& joint : FlexionJoints()) {
-    std::vector<int> columns;
-    for (const std::string& name : FlexionCentres(joint)) {
-      const auto found = std::find(result.joints.begin(), result.joints.end(), name);
-      if (found != result.joints.end()) columns.push_back(static_cast<int>(found - result.joints.begin()));
-    }
-    if (columns.size() != FlexionCentres(joint).size()) continue;
+    const std::vector<int> columns = FlexionColumns(result.joints, joint);
+    if (columns.empty()) continue;
     std::vector<double> errors;
     for (int i = 0; i < num_frames; ++i) {
       if (!tracked[i]) continue;
-      Eigen::Matrix3Xd got(3, columns.size()), want(3, columns.size());
-      for (size_t k = 0; k < columns.size(); ++k) {
-        got.col(static_cast<Eigen::Index>(k)) = tracked[i]->col(columns[k]);
-        want.col(static_cast<Eigen::Index>(k)) = expected[i]->col(columns[k]);
-      }
-      const double error = std::abs(FlexionDeg(got) - FlexionDeg(want));
+      const double error = std::abs(FlexionDeg(*tracked[i], columns) - FlexionDeg(*expected[i], columns));
       if (std::isfinite(error)) errors.push_back(error);
     }
     result.flexion_errors_deg[joint] = Mean(errors);

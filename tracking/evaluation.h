@@ -83,17 +83,18 @@ Evaluation Evaluate(const GroundTruth& truth, const Track& track, const Evaluati
 // The report as JSON (every field above, per joint and per frame).
 nlohmann::json EvaluationToJson(const Evaluation& evaluation);
 
-// The flexion joints scored and plotted: knees (LeftLeg), hips (LeftUpLeg), elbows
-// (LeftForeArm), left then right.
+// The flexion joints scored: knees (LeftLeg), hips (LeftUpLeg), elbows (LeftForeArm), left
+// then right.
 const std::vector<std::string>& FlexionJoints();
-// The joint centres whose first and last segments meet at a flexion joint: the knee's thigh
-// (LeftUpLeg to LeftLeg) and shin (to LeftFoot), the elbow's upper arm (LeftArm to LeftForeArm)
-// and forearm (to LeftHand), the hip's trunk downwards (Spine1 to Hips) and thigh (LeftUpLeg to
-// LeftLeg); empty for any other joint.
-std::vector<std::string> FlexionCentres(const std::string& joint);
-// The angle (degrees, 0 = straight) between the first and the last segment through `centres`
-// (3 x n, n ≥ 3; as FlexionCentres lists them); NaN for a degenerate segment.
-double FlexionDeg(const Eigen::Matrix3Xd& centres);
+// The columns, in `names`, of the joint centres whose first and last segments meet at a flexion
+// joint: the knee's thigh (LeftUpLeg to LeftLeg) and shin (to LeftFoot), the elbow's upper arm
+// (LeftArm to LeftForeArm) and forearm (to LeftHand), the hip's trunk downwards (Spine1 to Hips)
+// and thigh (LeftUpLeg to LeftLeg); empty for any other joint or when `names` lacks one of them.
+std::vector<int> FlexionColumns(const std::vector<std::string>& names, const std::string& joint);
+// The angle (degrees, 0 = straight) between the first and the last segment through the
+// `columns` of `joints` (3 x J, as FlexionColumns gives them); NaN for a degenerate segment or
+// fewer than 3 columns.
+double FlexionDeg(const Eigen::Matrix3Xd& joints, const std::vector<int>& columns);
 
 // Similarity (rotation, translation, scale) Procrustes alignment of `points` onto `target`
 // (both 3 x N); returns the aligned points.

@@ -35,8 +35,9 @@ namespace mocap {
 using ExtraResiduals = std::function<void(ceres::Problem* problem, double* parameters)>;
 
 // The joint prior over a frame's parameters: r = twist_prior_weight · (twist component) for each
-// of rig.TwistParameters() and r = bend_prior_weight · (hinge angle − straight angle) for each of
-// rig.BendParameters() (Rig::NeutralParameters); null when it holds nothing. The caller owns it (or hands it to a problem).
+// of rig.TwistParameters() and r = bend_prior_weight · (hinge angle − its neutral angle,
+// Rig::NeutralParameters) for each of rig.BendParameters(); null when it holds nothing. The
+// caller owns it (or hands it to a problem).
 ceres::CostFunction* NewJointPrior(const Rig& rig, const TrackerOptions& options);
 
 struct PoseFitResult {

@@ -32,20 +32,10 @@ std::vector<double> FrameNumbers(const ExportTrack& track) {
 }  // namespace
 
 std::vector<double> FlexionAnglesDeg(const JointSeries& series, const std::string& joint) {
-  std::vector<int> columns;
-  const std::vector<std::string> centres = FlexionCentres(joint);
-  for (const std::string& name : centres) {
-    const auto found = std::find(series.joint_names.begin(), series.joint_names.end(), name);
-    if (found == series.joint_names.end()) return std::vector<double>(series.frames.size(), kNaN);
-    columns.push_back(static_cast<int>(found - series.joint_names.begin()));
-  }
+  const std::vector<int> columns = FlexionColumns(series.joint_names, joint);
   if (columns.empty()) return std::vector<double>(series.frames.size(), kNaN);
   std::vector<double> angles;
-  Eigen::Matrix3Xd points(3, static_cast<Eigen::Index>(columns.size()));
-  for (const Eigen::Matrix3Xd& joints : series.joints_m) {
-    for (size_t k = 0; k < columns.size(); ++k) points.col(static_cast<Eigen::Index>(k)) = joints.col(columns[k]);
-    angles.push_back(FlexionDeg(points));
-  }
+  for (const Eigen::Matrix3Xd& joints : series.joints_m) angles.push_back(FlexionDeg(joints, columns));
   return angles;
 }
 

@@ -16,7 +16,7 @@
 namespace mocap {
 
 // Flexion angles (degrees, 0 = straight) of the knees, elbows and hips measured from the joint
-// centres alone (FlexionDeg of FlexionCentres, evaluation.h), so a track and a ground truth
+// centres alone (FlexionDeg of FlexionColumns, evaluation.h), so a track and a ground truth
 // compare; gaps where a frame has no pose. The plot stacks a panel per
 // joint (knee, hip, elbow), left and right, with `truth` (may be null) in paler colours.
 std::vector<double> FlexionAnglesDeg(const JointSeries& series, const std::string& joint);
