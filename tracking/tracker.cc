@@ -195,12 +195,12 @@ std::vector<PoseFitResult> Tracker::HeadingPerQuarter(std::vector<PoseFitResult>
 
 void Tracker::TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior,
                              int max_iterations, const ExtraResiduals& extra, PoseFitResult* fit,
-                             const std::vector<std::string>& sides) const {
+                             const std::vector<std::string>& sides, const std::vector<double>& abductions_rad) const {
   int iterations = fit->iterations;
   for (const std::string& side : sides) {
     const Pose from = rig_.ToPose(fit->parameters);
     PoseFitResult best = *fit;
-    for (double abduction : options_.arm_abductions_rad) {
+    for (double abduction : abductions_rad.empty() ? options_.arm_abductions_rad : abductions_rad) {
       const Eigen::VectorXd start = rig_.FromPose(LowerArms(model_, shape_, from, world_up_, {side}, abduction));
       const PoseFitResult trial =
           fitter_->Fit(views, start, prior != nullptr ? *prior : start, prior != nullptr ? 1.0 : 0.0, max_iterations, extra);
@@ -505,10 +505,12 @@ std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> 
     PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations, physics_terms);
     if (options_.arm_check_frames > 0 && ++frames_since_arm_check_ >= options_.arm_check_frames) {
       frames_since_arm_check_ = 0;
-      // One arm a check, the two in turn: a check costs a fit per arm, and this keeps the frames'
-      // mean cost close to their median.
-      TryArmsLowered(usable, &prediction, options_.max_iterations, physics_terms, &fit,
-                     {arm_checks_++ % 2 == 0 ? "Left" : "Right"});
+      // One arm and one start a check, the left and the right in turn, each through the starts:
+      // a check costs a fit, and this keeps the frames' mean cost close to their median.
+      const std::vector<double>& abductions = options_.arm_abductions_rad;
+      const int check = arm_checks_++;
+      TryArmsLowered(usable, &prediction, options_.max_iterations, physics_terms, &fit, {check % 2 == 0 ? "Left" : "Right"},
+                     {abductions[(check / 2) % abductions.size()]});
     }
     final_frames.push_back(Finalise(frame, views, fit.parameters, fit.cost, fit.iterations, MillisecondsSince(start), false));
     return final_frames;

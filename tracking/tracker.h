@@ -167,10 +167,11 @@ class Tracker {
   // arm hanging at the side from one raised or crossed in front of the body, and a fit that
   // reached the second stays there. The refits use
   // the fit's prior (null: none) and extra residuals; fit->iterations counts theirs too.
-  // `sides`: the arms tried ("Left", "Right"), in that order.
+  // `sides`: the arms tried ("Left", "Right"), in that order; `abductions_rad`: the angles tried
+  // (empty: all of options.arm_abductions_rad).
   void TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior, int max_iterations,
-                      const ExtraResiduals& extra, PoseFitResult* fit,
-                      const std::vector<std::string>& sides = {"Left", "Right"}) const;
+                      const ExtraResiduals& extra, PoseFitResult* fit, const std::vector<std::string>& sides = {"Left", "Right"},
+                      const std::vector<double>& abductions_rad = {}) const;
   // The views of a frame the fit uses: not empty, not left out.
   std::vector<const SilhouetteView*> Usable(const std::vector<SilhouetteView>& views, std::vector<int>* indices = nullptr) const;
   // Leave-one-out over the usable views from `parameters`: of the views whose silhouettes

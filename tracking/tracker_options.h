@@ -91,8 +91,9 @@ struct TrackerOptions {
   int arm_check_frames = 4;
   // The arm's starts of that check: tilted outwards from hanging straight down by each of these
   // angles (LowerArms); one at 0.25 rad keeps an arm clear of the torso, a wider one lets the fit
-  // reach an arm raised sideways.
-  std::vector<double> arm_abductions_rad = {0.25};
+  // reach an arm raised sideways. The first frame and the window try them all; a frame tracked
+  // one by one tries one, the next check the next (one fit a check, whatever their number).
+  std::vector<double> arm_abductions_rad = {0.25, 1.4};
   // A frame whose mean silhouette IoU falls below this is reported lost; the next frame is
   // initialised afresh.
   double lost_iou = 0.45;

@@ -13,6 +13,7 @@
 #include "model/model_io.h"
 #include "model/retarget.h"
 #include "tests/tracking/default_model.h"
+#include "tests/tracking/rendered_walk.h"
 
 namespace mocap {
 namespace {
@@ -97,12 +98,7 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
   CentreMotion(Eigen::Vector2d(0, 0), &poses);
   // Poses the rig can take (its hinges, limits and fixed bones), so the true body fits exactly.
   for (Pose& pose : poses) pose = rig.ToPose(rig.FromPose(pose));
-  RingRigOptions ring;
-  ring.num_cameras = 4;
-  ring.radius_m = 3.5;
-  ring.width_px = 270;
-  ring.height_px = 480;
-  const Calibration calibration = RingRig(ring);
+  const Calibration calibration = testing::TestRing(4);
 
   TrackerOptions options;
   options.model_points = 500;

@@ -13,6 +13,16 @@
 
 namespace mocap::testing {
 
+// The tests' camera ring: `cameras` cameras 3.5 m from the middle, 270x480 each.
+inline Calibration TestRing(int cameras) {
+  RingRigOptions ring;
+  ring.num_cameras = cameras;
+  ring.radius_m = 3.5;
+  ring.width_px = 270;
+  ring.height_px = 480;
+  return RingRig(ring);
+}
+
 // Renders frames [first, first + count) of 12_03_walk (30 fps) centred near the origin into
 // `folder` (calibration.toml, masks/, groundtruth/), at 270x480 per camera of a ring of
 // `cameras`, the mean body's bone lengths scaled by `length_scale`.
@@ -24,14 +34,9 @@ inline void RenderRingWalk(const std::filesystem::path& folder, int first, int c
   RetargetedClip clip = RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, shape, 30);
   std::vector<Pose> poses(clip.poses.begin() + first, clip.poses.begin() + first + count);
   CentreMotion(Eigen::Vector2d(0.3, -0.2), &poses);
-  RingRigOptions ring;
-  ring.num_cameras = cameras;
-  ring.radius_m = 3.5;
-  ring.width_px = 270;
-  ring.height_px = 480;
   SequenceRenderOptions render;
   render.threads = 2;
-  RenderSequence(model, shape, poses, RingRig(ring), render, folder, false);
+  RenderSequence(model, shape, poses, TestRing(cameras), render, folder, false);
 }
 
 // Tracker settings that keep a test fast (it also runs under the sanitizers): fewer size
