@@ -136,12 +136,14 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
   std::printf("mean length error: start %.1f mm, fitted %.1f mm\n", 1000 * start_error, 1000 * fit_error);
   EXPECT_GT(start_error, 0.015);
   EXPECT_LT(fit_error, start_error);
-  // The leg, which the silhouettes of a walk show best, comes within 15 mm (measured 10 mm; it
-  // started 64 mm short).
+  // The leg, which the silhouettes of a walk show best, comes within 25 mm (it started 64 mm
+  // short; measured 18 mm with the shipped length prior, 100 per relative change, and 10 mm with
+  // 30, which the benchmark's MakeHuman subjects measured worse: README, "Bone lengths' prior").
+  // A body this far from the mean's proportions is recovered only in part.
   const auto leg = [](const BodyShape& shape) {
     return shape.bone_lengths_m[Bone("LeftUpLeg")] + shape.bone_lengths_m[Bone("LeftLeg")];
   };
-  EXPECT_NEAR(leg(fit.shape), leg(truth), 0.015);
+  EXPECT_NEAR(leg(fit.shape), leg(truth), 0.025);
 }
 
 }  // namespace
