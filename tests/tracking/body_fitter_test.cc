@@ -7,9 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "capture/camera_rig.h"
-#include "capture/mesh_render.h"
 #include "capture/sequence_render.h"
-#include "model/body_state.h"
 #include "model/model_io.h"
 #include "model/retarget.h"
 #include "tests/tracking/default_model.h"
@@ -102,19 +100,9 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
 
   TrackerOptions options;
   options.model_points = 500;
-  std::vector<std::vector<SilhouetteView>> views(poses.size());
+  std::vector<std::vector<SilhouetteView>> views;
+  for (const Pose& pose : poses) views.push_back(testing::RenderedViews(model, truth, pose, calibration, options.contour_samples));
   std::vector<BodyFitFrame> frames;
-  BodyState<double> state(model);
-  SetShape(model, truth, &state);
-  for (size_t f = 0; f < poses.size(); ++f) {
-    SetPose(model, poses[f], &state);
-    const Mesh mesh{state.Positions(), model.Data().faces};
-    for (const Camera& camera : calibration.cameras) {
-      cv::Mat image, depth, mask;
-      RenderMesh(mesh, camera, MeshRenderOptions{}, &image, &depth, &mask);
-      views[f].emplace_back(camera, mask, options.contour_samples);
-    }
-  }
   const BodyShape start = BodyShape::Mean(model);
   for (size_t f = 0; f < poses.size(); ++f) {
     BodyFitFrame frame;

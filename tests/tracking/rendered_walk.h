@@ -1,13 +1,18 @@
-// A short stretch of the shipped CMU walk on the default model's mean body, rendered through a
-// six-camera ring into a sequence folder; shared by the tests that track it.
+// Rendered test scenes: a posed body's views, and a short stretch of the shipped CMU walk on the
+// default model's mean body rendered through a six-camera ring into a sequence folder; shared by
+// the tests that fit or track them.
 #pragma once
 
 #include <filesystem>
 #include <vector>
 
 #include "capture/camera_rig.h"
+#include "capture/mesh_render.h"
 #include "capture/sequence_render.h"
+#include "model/body_state.h"
+#include "model/mesh_io.h"
 #include "model/retarget.h"
+#include "tracking/silhouette_view.h"
 #include "tracking/tracker_options.h"
 #include "tests/tracking/default_model.h"
 
@@ -21,6 +26,24 @@ inline Calibration TestRing(int cameras) {
   ring.width_px = 270;
   ring.height_px = 480;
   return RingRig(ring);
+}
+
+// The body of `shape` in `pose` rendered by each of `calibration`'s cameras, as the views a fit
+// takes (exact masks, `contour_samples` contour samples each).
+inline std::vector<SilhouetteView> RenderedViews(const BodyModel& model, const BodyShape& shape, const Pose& pose,
+                                                 const Calibration& calibration, int contour_samples) {
+  BodyState<double> state(model);
+  SetShape(model, shape, &state);
+  SetPose(model, pose, &state);
+  const Mesh mesh{state.Positions(), model.Data().faces};
+  std::vector<SilhouetteView> views;
+  views.reserve(calibration.cameras.size());
+  for (const Camera& camera : calibration.cameras) {
+    cv::Mat image, depth, mask;
+    RenderMesh(mesh, camera, MeshRenderOptions{}, &image, &depth, &mask);
+    views.emplace_back(camera, mask, contour_samples);
+  }
+  return views;
 }
 
 // Renders frames [first, first + count) of 12_03_walk (30 fps) centred near the origin into

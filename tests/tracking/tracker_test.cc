@@ -15,13 +15,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include "capture/camera_rig.h"
-#include "capture/mesh_render.h"
 #include "capture/sequence.h"
 #include "capture/sequence_render.h"
 #include "capture/silhouette.h"
 #include "core/config.h"
-#include "model/body_state.h"
-#include "model/mesh_io.h"
 #include "model/model_io.h"
 #include "model/pose_io.h"
 #include "model/retarget.h"
@@ -104,19 +101,8 @@ TEST(TrackerTest, AnArmRaisedSidewaysIsFoundFromTheWideStartOnly) {
   standing.root_translation_m = Eigen::Vector3d(0, 0, 1.0);
   standing = LowerArms(model, shape, standing, up, {"Right"});
   const Pose truth = LowerArms(model, shape, standing, up, {"Left"}, 75 * M_PI / 180);
-  const Calibration cameras = testing::TestRing(4);
-  BodyState<double> state(model);
-  SetShape(model, shape, &state);
-  SetPose(model, truth, &state);
-  const Mesh mesh{state.Positions(), model.Data().faces};
-  TrackerOptions options = FastTrackerOptions();
-  std::vector<SilhouetteView> views;
-  views.reserve(cameras.cameras.size());
-  for (const Camera& camera : cameras.cameras) {
-    cv::Mat image, depth, mask;
-    RenderMesh(mesh, camera, MeshRenderOptions{}, &image, &depth, &mask);
-    views.emplace_back(camera, mask, options.contour_samples);
-  }
+  const TrackerOptions options = FastTrackerOptions();
+  const std::vector<SilhouetteView> views = testing::RenderedViews(model, shape, truth, testing::TestRing(4), options.contour_samples);
   std::vector<const SilhouetteView*> pointers;
   for (const SilhouetteView& view : views) pointers.push_back(&view);
   const PoseFitter fitter(model, rig, shape, options);
