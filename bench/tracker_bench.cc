@@ -6,7 +6,10 @@
 //   BM_PoseFit/T/L         — a whole frame's fit (every correspondence round) on T threads,
 //                            with Ceres' bounds line search on (L = 1) or off (the default),
 //                            from a pose a thirtieth of a second back (a tenth of the way to the
-//                            benchmark frame before, in rig parameters).
+//                            benchmark frame before, in rig parameters);
+//   BM_ViewFromMask/S      — one camera's view made from its full-size mask (1088×1920): S = 0
+//                            the whole of it (PNG decode, halving, distance transform, contour
+//                            samples), S = 1 the decode alone, S = 2 the SilhouetteView alone.
 // The tracker's after-window rate on the real recording (mocap track prints it) is the figure
 // this decomposes.
 //
@@ -16,6 +19,8 @@
 #include <memory>
 
 #include <benchmark/benchmark.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "bench/bench_scene.h"
 #include "model/pose_io.h"
@@ -116,6 +121,34 @@ void BM_PoseFit(benchmark::State& state) {
   state.SetLabel(label);
 }
 BENCHMARK(BM_PoseFit)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ViewFromMask(benchmark::State& state) {
+  const FitScene& scene = TheFitScene();
+  const Camera& small = scene.views[0].GetCamera();
+  cv::Mat full_mask;
+  cv::resize(scene.views[0].Mask(), full_mask, cv::Size(), 2, 2, cv::INTER_NEAREST);
+  std::vector<uchar> png;
+  cv::imencode(".png", full_mask, png);  // 8-bit, as DESIGN.md has masks
+  const int stage = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    if (stage == 2) {
+      const SilhouetteView view(small, scene.views[0].Mask(), scene.options.contour_samples);
+      benchmark::DoNotOptimize(&view);
+      continue;
+    }
+    cv::Mat mask = cv::imdecode(png, cv::IMREAD_GRAYSCALE);
+    if (stage == 1) {
+      benchmark::DoNotOptimize(mask.data);
+      continue;
+    }
+    cv::resize(mask, mask, scene.views[0].Mask().size(), 0, 0, cv::INTER_AREA);
+    const SilhouetteView view(small, mask, scene.options.contour_samples);
+    benchmark::DoNotOptimize(&view);
+  }
+  state.SetLabel(std::to_string(full_mask.cols) + "x" + std::to_string(full_mask.rows) + ", PNG " +
+                 std::to_string(png.size() / 1024) + " KiB");
+}
+BENCHMARK(BM_ViewFromMask)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace mocap

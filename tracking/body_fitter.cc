@@ -10,6 +10,7 @@
 
 #include <ceres/ceres.h>
 
+#include "core/parallel.h"
 #include "core/rigid_transform.h"
 #include "model/skinning.h"
 #include "tracking/pose_fitter.h"
@@ -167,15 +168,18 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
     ExpandBody(model, groups, x.data(), &shape.bone_lengths_m, &shape.shape);
     return shape;
   };
-  // Each frame's pose with the given body.
+  // Each frame's pose with the given body (the frames independently, on all threads).
   const auto fit_poses = [&](const Eigen::VectorXd& x) {
     const PoseFitter refitted(model, rig, shape_of(x), options);
+    std::vector<PoseFitResult> fits(frames.size());
+    ParallelFor(static_cast<int>(frames.size()), options.threads, [&](int f) {
+      fits[f] = refitted.Fit(frames[f].views, result.parameters[f], result.parameters[f], 0.0, options.max_iterations);
+    });
     result.cost = 0;
     for (size_t f = 0; f < frames.size(); ++f) {
-      const PoseFitResult fit = refitted.Fit(frames[f].views, result.parameters[f], result.parameters[f], 0.0, options.max_iterations);
-      result.parameters[f] = fit.parameters;
-      result.cost += fit.cost;
-      result.iterations += fit.iterations;
+      result.parameters[f] = fits[f].parameters;
+      result.cost += fits[f].cost;
+      result.iterations += fits[f].iterations;
     }
   };
   fit_poses(body);

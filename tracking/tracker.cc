@@ -76,10 +76,18 @@ std::optional<Tracker::LeftOutView> Tracker::DisagreeingView(int frame, const st
   const std::vector<const SilhouetteView*> usable = Usable(views, &indices);
   std::vector<LeftOutView> disagreeing;
   if (usable.size() < 3 || options_.camera_check_ratio <= 0) return std::nullopt;
-  for (size_t k = 0; k < usable.size(); ++k) {
+  const auto without = [&usable](size_t k) {
     std::vector<const SilhouetteView*> others = usable;
     others.erase(others.begin() + static_cast<std::ptrdiff_t>(k));
-    const PoseFitResult fit = fitter_->Fit(others, parameters, parameters, 0.0, options_.max_iterations);
+    return others;
+  };
+  // The fits are independent (on all threads); their agreement is rendered one after another.
+  std::vector<PoseFitResult> fits(usable.size());
+  ParallelFor(static_cast<int>(usable.size()), options_.threads,
+              [&](int k) { fits[k] = fitter_->Fit(without(k), parameters, parameters, 0.0, options_.max_iterations); });
+  for (size_t k = 0; k < usable.size(); ++k) {
+    const std::vector<const SilhouetteView*> others = without(k);
+    const PoseFitResult& fit = fits[k];
     *iterations += fit.iterations;
     const double held_out = SilhouetteIoU(fit.parameters, {usable[k]})[0];
     double others_iou = 0;
@@ -138,21 +146,22 @@ std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const Silhouett
   if (options_.init_stride_rad > 0) {
     for (const std::string forward : {"Left", "Right"}) starts.push_back(Stride(model_, lowered, forward, options_.init_stride_rad));
   }
-  std::vector<PoseFitResult> fits;
-  *iterations = 0;
-  for (int h = 0; h < options_.heading_candidates; ++h) {
+  // Every start at every heading, fitted independently (on all threads), in that order.
+  const int count = options_.heading_candidates * static_cast<int>(starts.size());
+  std::vector<PoseFitResult> fits(count);
+  ParallelFor(count, options_.threads, [&](int i) {
+    const int h = i / static_cast<int>(starts.size()), s = i % static_cast<int>(starts.size());
     const double heading = 2 * M_PI * h / options_.heading_candidates;
-    for (size_t s = 0; s < starts.size(); ++s) {
-      Pose pose = starts[s];
-      pose.root_rotation_rad = QuaternionToAxisAngle(Eigen::Quaterniond(Eigen::AngleAxisd(heading, world_up_)) * upright);
-      const Eigen::VectorXd start = rig_.FromPose(pose);
-      fits.push_back(fitter_->Fit(views, start, start, 0.0, options_.init_iterations));
-      *iterations += fits.back().iterations;
-      const Eigen::Vector3d facing = Facing(model_, fits.back().parameters, world_up_);
-      spdlog::debug("start {} at heading {:.0f}°: cost {:.1f}, facing ({:.2f}, {:.2f}, {:.2f})", s, heading * 180 / M_PI,
-                    fits.back().cost, facing.x(), facing.y(), facing.z());
-    }
-  }
+    Pose pose = starts[s];
+    pose.root_rotation_rad = QuaternionToAxisAngle(Eigen::Quaterniond(Eigen::AngleAxisd(heading, world_up_)) * upright);
+    const Eigen::VectorXd start = rig_.FromPose(pose);
+    fits[i] = fitter_->Fit(views, start, start, 0.0, options_.init_iterations);
+    const Eigen::Vector3d facing = Facing(model_, fits[i].parameters, world_up_);
+    spdlog::debug("start {} at heading {:.0f}°: cost {:.1f}, facing ({:.2f}, {:.2f}, {:.2f})", s, heading * 180 / M_PI,
+                  fits[i].cost, facing.x(), facing.y(), facing.z());
+  });
+  *iterations = 0;
+  for (const PoseFitResult& fit : fits) *iterations += fit.iterations;
   std::sort(fits.begin(), fits.end(), Cheaper);
   // The few best refitted with each arm lowered before they are ranked again: from a standing
   // start the right heading is often not the cheapest yet (a walking stride takes longer to
@@ -160,10 +169,12 @@ std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const Silhouett
   const auto refit = [&](PoseFitResult* fit) {
     const int before = fit->iterations;
     TryArmsLowered(views, nullptr, options_.init_iterations, {}, fit);
-    *iterations += fit->iterations - before;
+    return fit->iterations - before;
   };
   const size_t contenders = std::min(fits.size(), static_cast<size_t>(options_.init_contenders));
-  for (size_t k = 0; k < contenders; ++k) refit(&fits[k]);
+  std::vector<int> refit_iterations(contenders);
+  ParallelFor(static_cast<int>(contenders), options_.threads, [&](int k) { refit_iterations[k] = refit(&fits[k]); });
+  for (int count_k : refit_iterations) *iterations += count_k;
   std::vector<PoseFitResult> kept(fits.begin(), fits.begin() + static_cast<std::ptrdiff_t>(contenders));
   std::sort(kept.begin(), kept.end(), Cheaper);
   const Eigen::Vector3d facing = Facing(model_, kept.front().parameters, world_up_);
@@ -172,7 +183,7 @@ std::vector<PoseFitResult> Tracker::Initialise(const std::vector<const Silhouett
     if (std::any_of(kept.begin(), kept.end(), in_quarter)) continue;
     const auto other = std::find_if(fits.begin() + static_cast<std::ptrdiff_t>(contenders), fits.end(), in_quarter);
     if (other != fits.end()) {
-      refit(&*other);
+      *iterations += refit(&*other);
       kept.push_back(*other);
     }
   }
@@ -220,18 +231,19 @@ Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& 
   const int count = options_.scale_candidates;
   std::vector<double> scales(count), costs(count);
   std::vector<Eigen::VectorXd> fits(count);
-  for (int i = 0; i < count; ++i) {
+  std::vector<int> scale_iterations(count);
+  ParallelFor(count, options_.threads, [&](int i) {
     scales[i] = 1.0 - options_.scale_range + 2 * options_.scale_range * i / (count - 1);
     BodyShape shape = mean_shape_;
     shape.bone_lengths_m *= scales[i];
     const PoseFitter fitter(model_, rig_, shape, options_);
     // The root sits lower or higher with the legs' length.
-    Eigen::VectorXd start = parameters;
-    const PoseFitResult fit = fitter.Fit(views, start, start, 0.0, options_.max_iterations);
+    const PoseFitResult fit = fitter.Fit(views, parameters, parameters, 0.0, options_.max_iterations);
     costs[i] = fit.cost;
     fits[i] = fit.parameters;
-    *iterations += fit.iterations;
-  }
+    scale_iterations[i] = fit.iterations;
+  });
+  for (int count_i : scale_iterations) *iterations += count_i;
   const int best = static_cast<int>(std::min_element(costs.begin(), costs.end()) - costs.begin());
   double scale = scales[best];
   if (best > 0 && best < count - 1) {
@@ -380,15 +392,18 @@ void Tracker::StartWindow(int frame, std::vector<SilhouetteView> views) {
     }
     // The contenders refitted with the measured body and ranked again: a body of the wrong
     // size favours the wrong pose.
-    for (PoseFitResult& fit : found) {
-      fit = fitter_->Fit(usable, fit.parameters, fit.parameters, 0.0, options_.max_iterations);
-      iterations += fit.iterations;
-    }
+    ParallelFor(static_cast<int>(found.size()), options_.threads, [&](int k) {
+      found[k] = fitter_->Fit(usable, found[k].parameters, found[k].parameters, 0.0, options_.max_iterations);
+    });
+    for (const PoseFitResult& fit : found) iterations += fit.iterations;
   }
   found = HeadingPerQuarter(std::move(found));
+  std::vector<PoseFitResult> refinements(found.size());
+  ParallelFor(static_cast<int>(found.size()), options_.threads, [&](int k) {
+    refinements[k] = fitter_->Fit(usable, found[k].parameters, found[k].parameters, 0.0, options_.max_iterations);
+  });
   hypotheses_.clear();
-  for (PoseFitResult& fit : found) {
-    const PoseFitResult refined = fitter_->Fit(usable, fit.parameters, fit.parameters, 0.0, options_.max_iterations);
+  for (const PoseFitResult& refined : refinements) {
     Hypothesis hypothesis;
     hypothesis.parameters.push_back(refined.parameters);
     hypothesis.costs.push_back(refined.cost);
@@ -402,7 +417,9 @@ void Tracker::StartWindow(int frame, std::vector<SilhouetteView> views) {
 void Tracker::ExtendWindow(int frame, std::vector<SilhouetteView> views) {
   const auto start = std::chrono::steady_clock::now();
   const std::vector<const SilhouetteView*> usable = Usable(views);
-  for (Hypothesis& hypothesis : hypotheses_) {
+  // The hypotheses are followed independently (on all threads).
+  ParallelFor(static_cast<int>(hypotheses_.size()), options_.threads, [&](int h) {
+    Hypothesis& hypothesis = hypotheses_[h];
     const size_t n = hypothesis.parameters.size();
     const Eigen::VectorXd prediction = Predict(hypothesis.parameters[n - 1], n >= 2 ? &hypothesis.parameters[n - 2] : nullptr);
     PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations);
@@ -413,7 +430,7 @@ void Tracker::ExtendWindow(int frame, std::vector<SilhouetteView> views) {
     hypothesis.costs.push_back(fit.cost);
     hypothesis.iterations.push_back(fit.iterations);
     hypothesis.total_cost += fit.cost;
-  }
+  });
   held_.push_back(HeldFrame{frame, std::move(views), MillisecondsSince(start)});
 }
 
@@ -450,15 +467,26 @@ std::vector<TrackedFrame> Tracker::DecideWindow() {
     for (size_t k = 0; k < picked.size(); ++k) chosen.parameters[picked[k]] = body.parameters[k];
     chosen.iterations.back() += body.iterations;
   }
-  // Every held frame refitted with the body, in order, pulled towards the chosen hypothesis.
+  // Every held frame refitted with the body, pulled towards the chosen hypothesis (the fits
+  // independently, on all threads), then finalised in order.
   previous_.reset();
   before_previous_.reset();
   const double decide_ms = MillisecondsSince(start);
-  for (size_t k = 0; k < held_.size(); ++k) {
+  std::vector<PoseFitResult> fits(held_.size());
+  std::vector<double> fit_ms(held_.size());
+  const auto refits_start = std::chrono::steady_clock::now();
+  ParallelFor(static_cast<int>(held_.size()), options_.threads, [&](int k) {
     const auto frame_start = std::chrono::steady_clock::now();
-    const std::vector<const SilhouetteView*> usable = Usable(held_[k].views);
-    const PoseFitResult fit = fitter_->Fit(usable, chosen.parameters[k], chosen.parameters[k], 1.0, options_.max_iterations);
-    const double solve_ms = held_[k].solve_ms + MillisecondsSince(frame_start) + (k + 1 == held_.size() ? decide_ms : 0);
+    fits[k] = fitter_->Fit(Usable(held_[k].views), chosen.parameters[k], chosen.parameters[k], 1.0, options_.max_iterations);
+    fit_ms[k] = MillisecondsSince(frame_start);
+  });
+  // Each frame's share of the refits' wall time, in proportion to its fit's own.
+  double fits_ms = 0;
+  for (double ms : fit_ms) fits_ms += ms;
+  const double wall_share = fits_ms > 0 ? MillisecondsSince(refits_start) / fits_ms : 1.0;
+  for (size_t k = 0; k < held_.size(); ++k) {
+    const PoseFitResult& fit = fits[k];
+    const double solve_ms = held_[k].solve_ms + fit_ms[k] * wall_share + (k + 1 == held_.size() ? decide_ms : 0);
     final_frames.push_back(Finalise(held_[k].frame, held_[k].views, fit.parameters, fit.cost,
                                     chosen.iterations[k] + fit.iterations, solve_ms, k == 0));
     final_frames.back().windowed = true;

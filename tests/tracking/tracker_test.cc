@@ -214,6 +214,39 @@ TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
   fs::remove_all(folder);
 }
 
+// The first frame's search, the window's hypotheses, the body fit and the window's refits run
+// their independent fits on all threads; the track must not depend on how many: one thread and
+// two give the same poses, bit for bit, and the same window costs.
+TEST(TrackerTest, TracksTheSameOnOneThreadAndOnTwo) {
+  const BodyModel& model = DefaultModel();
+  const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_threads_test_" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  RenderRingWalk(folder / "seq", 40, 3, 4, 1.08);
+  TrackerOptions options = FastTrackerOptions();
+  options.window_frames = 3;
+  options.body_frames = 2;
+  options.body_rounds = 1;
+  for (int threads : {1, 2}) {
+    options.threads = threads;
+    TrackJob job;
+    job.sequence = folder / "seq";
+    job.out = folder / ("track" + std::to_string(threads));
+    EXPECT_EQ(TrackSequence(job, model, DefaultRig(), options).tracked, 3);
+  }
+  const auto windows = [&folder](int threads) {
+    return ReadJsonFile(folder / ("track" + std::to_string(threads)) / "summary.json").at("windows");
+  };
+  EXPECT_EQ(windows(1), windows(2));
+  for (const char* file : {"000000.json", "000001.json", "000002.json"}) {
+    const nlohmann::json one = ReadJsonFile(folder / "track1" / "poses" / file);
+    const nlohmann::json two = ReadJsonFile(folder / "track2" / "poses" / file);
+    for (const char* key : {"joints", "root", "joint_rotations", "bone_lengths", "shape"}) {
+      EXPECT_EQ(one.at(key), two.at(key)) << file << ": " << key;
+    }
+  }
+  fs::remove_all(folder);
+}
+
 TEST(PoseFitterTest, PointJacobianMatchesFiniteDifferences) {
   const BodyModel& model = DefaultModel();
   const Rig& rig = DefaultRig();
