@@ -61,3 +61,11 @@ mocap_add_test(e2e configs_test LIBS mocap_tracking)
 mocap_add_test(e2e cli_test LIBS mocap_capture)
 target_compile_definitions(e2e_cli_test PRIVATE MOCAP_BINARY="$<TARGET_FILE:mocap>")
 add_dependencies(e2e_cli_test mocap)
+
+# The evaluation scripts (Python, as scripts/ has them).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME scripts/limb_directions_test
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/limb_directions_test.py
+                   ${PROJECT_SOURCE_DIR}/scripts/limb_directions.py)
+endif()
