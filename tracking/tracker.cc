@@ -76,22 +76,21 @@ std::optional<Tracker::LeftOutView> Tracker::DisagreeingView(int frame, const st
   const std::vector<const SilhouetteView*> usable = Usable(views, &indices);
   std::vector<LeftOutView> disagreeing;
   if (usable.size() < 3 || options_.camera_check_ratio <= 0) return std::nullopt;
-  const auto without = [&usable](size_t k) {
-    std::vector<const SilhouetteView*> others = usable;
-    others.erase(others.begin() + static_cast<std::ptrdiff_t>(k));
-    return others;
-  };
-  // The fits are independent (on all threads); their agreement is rendered one after another.
+  // Each view held out in turn: the fits without it are independent (on all threads); the
+  // agreement of each fit with every view is rendered after, one fit after another.
+  std::vector<std::vector<const SilhouetteView*>> others(usable.size(), usable);
+  for (size_t k = 0; k < usable.size(); ++k) others[k].erase(others[k].begin() + static_cast<std::ptrdiff_t>(k));
   std::vector<PoseFitResult> fits(usable.size());
   ParallelFor(static_cast<int>(usable.size()), options_.threads,
-              [&](int k) { fits[k] = fitter_->Fit(without(k), parameters, parameters, 0.0, options_.max_iterations); });
+              [&](int k) { fits[k] = fitter_->Fit(others[k], parameters, parameters, 0.0, options_.max_iterations); });
   for (size_t k = 0; k < usable.size(); ++k) {
-    const std::vector<const SilhouetteView*> others = without(k);
-    const PoseFitResult& fit = fits[k];
-    *iterations += fit.iterations;
-    const double held_out = SilhouetteIoU(fit.parameters, {usable[k]})[0];
+    *iterations += fits[k].iterations;
+    const std::vector<double> iou = SilhouetteIoU(fits[k].parameters, usable);
+    const double held_out = iou[k];
     double others_iou = 0;
-    for (double iou : SilhouetteIoU(fit.parameters, others)) others_iou += iou / static_cast<double>(others.size());
+    for (size_t v = 0; v < usable.size(); ++v) {
+      if (v != k) others_iou += iou[v] / static_cast<double>(others[k].size());
+    }
     spdlog::debug("frame {}: view {} held out: IoU {:.3f}, the others {:.3f}", frame, indices[k], held_out, others_iou);
     if (held_out < options_.camera_check_ratio * others_iou) disagreeing.push_back(LeftOutView{indices[k], held_out, others_iou, frame});
   }
