@@ -289,6 +289,17 @@ Pose LowerArms(const BodyModel& model, const BodyShape& shape, Pose pose, const 
   return pose;
 }
 
+Pose TwistArm(const BodyModel& model, Pose pose, const std::string& side, double twist_rad) {
+  const std::optional<int> bone = model.Tree().Find(side + "Arm");
+  if (!bone) return pose;
+  // The twist comes first, in the bone's own frame, whose y runs along the bone.
+  const Eigen::Vector3d current = pose.bone_rotations_rad.col(*bone);
+  const Eigen::Quaterniond turned =
+      AxisAngleToQuaternion(current) * Eigen::Quaterniond(Eigen::AngleAxisd(twist_rad, Eigen::Vector3d::UnitY()));
+  pose.bone_rotations_rad.col(*bone) = QuaternionToAxisAngle(turned);
+  return pose;
+}
+
 Pose Stride(const BodyModel& model, Pose pose, const std::string& forward, double angle_rad) {
   if (angle_rad == 0) return pose;
   const KinematicTree& tree = model.Tree();
@@ -332,11 +343,13 @@ TrackedFrame Tracker::Finalise(int frame, const std::vector<SilhouetteView>& vie
   if (mean_iou < options_.lost_iou) {
     result.status = "lost";
     previous_.reset();
+    recent_costs_.clear();
     before_previous_.reset();
     if (physics_) physics_->Reset();
   } else {
     before_previous_ = previous_;
     previous_ = parameters;
+    RememberCost(cost);
     before_previous_frame_ = previous_frame_;
     previous_frame_ = frame;
     // The physics prior, for the body as measured (frames are final only once it is); then
@@ -354,6 +367,45 @@ TrackedFrame Tracker::Finalise(int frame, const std::vector<SilhouetteView>& vie
     }
   }
   return result;
+}
+
+void Tracker::RememberCost(double cost) {
+  recent_costs_.push_back(cost);
+  if (static_cast<int>(recent_costs_.size()) > options_.recheck_frames) recent_costs_.erase(recent_costs_.begin());
+}
+
+bool Tracker::CostJumped(const std::vector<double>& recent_costs, double cost) const {
+  if (options_.recheck_cost_ratio <= 0 || recent_costs.empty()) return false;
+  const int n = std::min(static_cast<int>(recent_costs.size()), options_.recheck_frames);
+  std::vector<double> last(recent_costs.end() - n, recent_costs.end());
+  std::nth_element(last.begin(), last.begin() + n / 2, last.end());
+  return cost > options_.recheck_cost_ratio * last[n / 2];
+}
+
+void Tracker::RecheckArms(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& prediction,
+                          const ExtraResiduals& extra, PoseFitResult* fit) const {
+  const double before = fit->cost;
+  int iterations = fit->iterations;
+  for (const std::string side : {"Left", "Right"}) {
+    const Pose from = rig_.ToPose(fit->parameters);
+    std::vector<Eigen::VectorXd> starts;
+    for (double abduction : options_.arm_abductions_rad) {
+      starts.push_back(rig_.FromPose(LowerArms(model_, shape_, from, world_up_, {side}, abduction)));
+    }
+    for (double twist : {M_PI / 2, -M_PI / 2}) starts.push_back(rig_.FromPose(TwistArm(model_, from, side, twist)));
+    // Independent fits, on all threads; one after another with extra residuals (the physics
+    // prior's contact forces carry over from one fit to the next).
+    std::vector<PoseFitResult> trials(starts.size());
+    ParallelFor(static_cast<int>(starts.size()), extra ? 1 : options_.threads, [&](int i) {
+      trials[i] = fitter_->Fit(views, starts[i], prediction, 1.0, options_.max_iterations, extra);
+    });
+    for (const PoseFitResult& trial : trials) {
+      iterations += trial.iterations;
+      if (trial.cost < fit->cost) *fit = trial;
+    }
+  }
+  fit->iterations = iterations;
+  spdlog::debug("cost {:.1f} jumped; arms rechecked: {:.1f}", before, fit->cost);
 }
 
 void Tracker::EnablePhysics(const PhysicsOptions& options, double fps) {
@@ -425,6 +477,7 @@ void Tracker::ExtendWindow(int frame, std::vector<SilhouetteView> views) {
     if (options_.arm_check_frames > 0 && held_.size() % options_.arm_check_frames == 0) {
       TryArmsLowered(usable, &prediction, options_.max_iterations, {}, &fit);
     }
+    if (CostJumped(hypothesis.costs, fit.cost)) RecheckArms(usable, prediction, {}, &fit);
     hypothesis.parameters.push_back(fit.parameters);
     hypothesis.costs.push_back(fit.cost);
     hypothesis.iterations.push_back(fit.iterations);
@@ -539,6 +592,7 @@ std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> 
       TryArmsLowered(usable, &prediction, options_.max_iterations, physics_terms, &fit, {check % 2 == 0 ? "Left" : "Right"},
                      {abductions[(check / 2) % abductions.size()]});
     }
+    if (CostJumped(recent_costs_, fit.cost)) RecheckArms(usable, prediction, physics_terms, &fit);
     final_frames.push_back(Finalise(frame, views, fit.parameters, fit.cost, fit.iterations, MillisecondsSince(start), false));
     return final_frames;
   }

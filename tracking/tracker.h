@@ -12,9 +12,11 @@
 // fitted jointly with the poses of frames spread over the window, held fixed afterwards, and the
 // window's frames are refitted with it and become final together.
 //
-// Following the motion: each frame is fitted from a damped constant-velocity prediction; a frame
-// whose silhouette agreement collapses is reported lost and the person is found afresh (the
-// measured body is kept).
+// Following the motion: each frame is fitted from a damped constant-velocity prediction; every
+// few frames an arm is refitted from hanging at the side, and a frame whose cost jumps above the
+// recent frames' has both arms refitted from every start (lowered, twisted). A frame whose
+// silhouette agreement collapses is reported lost and the person is found afresh (the measured
+// body is kept).
 #pragma once
 
 #include <map>
@@ -67,6 +69,12 @@ struct TrackedFrame {
 // of the body.
 Pose LowerArms(const BodyModel& model, const BodyShape& shape, Pose pose, const Eigen::Vector3d& up,
                const std::vector<std::string>& arms, double abduction_rad = 0.25);
+
+// `pose` with the upper arm of `side` ("Left", "Right") turned about its own length by
+// `twist_rad`: the elbow stays where it is and a bent forearm swings round the upper arm. A
+// silhouette seen from few sides hardly tells which way a bent forearm points, and a fit that
+// folded it the wrong way stays there.
+Pose TwistArm(const BodyModel& model, Pose pose, const std::string& side, double twist_rad);
 
 // `pose` with the thighs in a walking stride: the `forward` one ("Left" or "Right") swung
 // forward by `angle_rad` about its lateral axis, the other back by as much, the knees as they
@@ -196,6 +204,18 @@ class Tracker {
   TrackedFrame Finalise(int frame, const std::vector<SilhouetteView>& views, const Eigen::VectorXd& parameters,
                         double cost, int iterations, double solve_ms, bool initialised);
 
+  // Keeps the costs of the last recheck_frames frames made final and not lost (Finalise).
+  void RememberCost(double cost);
+  // Whether `cost` exceeds recheck_cost_ratio times the median of the last recheck_frames of
+  // `recent_costs` (false when off or there are none).
+  bool CostJumped(const std::vector<double>& recent_costs, double cost) const;
+  // Each arm in turn refitted from every start at once, keeping what costs least: lowered at
+  // each of arm_abductions_rad (LowerArms) and the upper arm twisted a quarter turn either way
+  // (TwistArm). The refits use `prediction` as their prior and `extra`; fit->iterations counts
+  // theirs too.
+  void RecheckArms(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& prediction,
+                   const ExtraResiduals& extra, PoseFitResult* fit) const;
+
   const BodyModel& model_;
   const Rig& rig_;
   BodyShape shape_;
@@ -213,6 +233,7 @@ class Tracker {
   int previous_frame_ = 0, before_previous_frame_ = 0;  // their frame numbers (live runs skip dropped frames)
   int frames_since_arm_check_ = 0;                        // tracked frames since the last arm check
   int arm_checks_ = 0;                                    // arm checks of frames tracked one by one
+  std::vector<double> recent_costs_;                      // RememberCost
   std::vector<HeldFrame> held_;
   std::vector<Hypothesis> hypotheses_;
   std::optional<PhysicsOptions> physics_options_;

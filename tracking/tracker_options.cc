@@ -33,6 +33,8 @@ bool TrackerOptions::Check() const {
   require(!arm_abductions_rad.empty() && std::all_of(arm_abductions_rad.begin(), arm_abductions_rad.end(),
                                                      [](double a) { return a >= 0 && a <= 1.6; }),
           "arm_abductions_rad must list angles in [0, 1.6]");
+  require(recheck_cost_ratio == 0 || recheck_cost_ratio >= 1, "recheck_cost_ratio must be 0 (off) or at least 1");
+  require(recheck_frames >= 1, "recheck_frames must be at least 1");
   require(lost_iou >= 0 && lost_iou < 1, "lost_iou must be in [0, 1)");
   require(camera_check_ratio >= 0 && camera_check_ratio < 1, "camera_check_ratio must be in [0, 1)");
   require(scale_range >= 0 && scale_range < 0.5, "scale_range must be in [0, 0.5)");
@@ -80,6 +82,8 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("body_chain_prior_weight", &options.body_chain_prior_weight);
   reader.Read("arm_check_frames", &options.arm_check_frames);
   reader.Read("arm_abductions_rad", &options.arm_abductions_rad);
+  reader.Read("recheck_cost_ratio", &options.recheck_cost_ratio);
+  reader.Read("recheck_frames", &options.recheck_frames);
   reader.Read("lost_iou", &options.lost_iou);
   reader.Read("camera_check_ratio", &options.camera_check_ratio);
   reader.Read("threads", &options.threads);

@@ -94,6 +94,13 @@ struct TrackerOptions {
   // reach an arm raised sideways. The first frame and the window try them all; a frame tracked
   // one by one tries one, the next check the next (one fit a check, whatever their number).
   std::vector<double> arm_abductions_rad = {0.25, 1.4};
+  // A frame whose fit costs more than this many times the median of the last `recheck_frames`
+  // frames' costs (the frames made final, or a window hypothesis's own) has each arm refitted
+  // from every start at once: lowered at each angle above and the upper arm twisted a quarter
+  // turn either way (Tracker::RecheckArms). An arm the fit lost leaves silhouette uncovered, and
+  // the cost jumps. 0: off.
+  double recheck_cost_ratio = 1.2;
+  int recheck_frames = 10;
   // A frame whose mean silhouette IoU falls below this is reported lost; the next frame is
   // initialised afresh.
   double lost_iou = 0.45;

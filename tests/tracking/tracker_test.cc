@@ -87,41 +87,112 @@ TEST(TrackerTest, LoweredArmsHangAtTheSides) {
   EXPECT_LT((left_only.col(right_hand) - at_rest.col(right_hand)).norm(), 1e-9);
 }
 
+// The mean body standing upright in the world (Z up) at 1 m, the right arm lowered.
+Pose StandingWithTheRightArmLowered(const BodyModel& model, const BodyShape& shape) {
+  Pose standing = Pose::Rest(model);
+  standing.root_rotation_rad = Eigen::Vector3d(M_PI / 2, 0, 0);  // the model's Y up onto the world's Z
+  standing.root_translation_m = Eigen::Vector3d(0, 0, 1.0);
+  return LowerArms(model, shape, standing, Eigen::Vector3d::UnitZ(), {"Right"});
+}
+
+// Fits of the mean body to a four-camera ring's silhouettes of `truth` from chosen starts: the
+// fit's cost and how far its left hand ends from the truth's.
+class LeftHandFit {
+ public:
+  explicit LeftHandFit(const Pose& truth)
+      : model_(DefaultModel()), rig_(DefaultRig()), shape_(BodyShape::Mean(model_)), options_(FastTrackerOptions()),
+        views_(testing::RenderedViews(model_, shape_, truth, testing::TestRing(4), options_.contour_samples)),
+        fitter_(model_, rig_, shape_, options_), hand_(*model_.Tree().Find("LeftHand")),
+        true_hand_(JointPositions(model_, shape_, truth).col(hand_)) {
+    for (const SilhouetteView& view : views_) pointers_.push_back(&view);
+  }
+  double From(const Pose& start, double* hand_error_mm) const {
+    const Eigen::VectorXd parameters = rig_.FromPose(start);
+    const PoseFitResult fit = fitter_.Fit(pointers_, parameters, parameters, 1.0, options_.max_iterations);
+    *hand_error_mm = 1000 * (JointPositions(model_, shape_, rig_.ToPose(fit.parameters)).col(hand_) - true_hand_).norm();
+    return fit.cost;
+  }
+
+ private:
+  const BodyModel& model_;
+  const Rig& rig_;
+  const BodyShape shape_;
+  const TrackerOptions options_;
+  const std::vector<SilhouetteView> views_;
+  std::vector<const SilhouetteView*> pointers_;
+  const PoseFitter fitter_;
+  const int hand_;
+  const Eigen::Vector3d true_hand_;
+};
+
 // Why the arm check also starts an arm held out sideways (arm_abductions_rad 1.4): a body with
 // its left arm raised 75° to the side, seen by a four-camera ring, fitted from the truth but the
 // arm hanging. From hanging, the fit leaves the arm folded into the torso's silhouette, where it
 // costs nothing, and the hand far from the truth's; from held out it finds the arm, at a lower cost.
 TEST(TrackerTest, AnArmRaisedSidewaysIsFoundFromTheWideStartOnly) {
   const BodyModel& model = DefaultModel();
-  const Rig& rig = DefaultRig();
   const BodyShape shape = BodyShape::Mean(model);
   const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-  Pose standing = Pose::Rest(model);
-  standing.root_rotation_rad = Eigen::Vector3d(M_PI / 2, 0, 0);  // the model's Y up onto the world's Z
-  standing.root_translation_m = Eigen::Vector3d(0, 0, 1.0);
-  standing = LowerArms(model, shape, standing, up, {"Right"});
-  const Pose truth = LowerArms(model, shape, standing, up, {"Left"}, 75 * M_PI / 180);
-  const TrackerOptions options = FastTrackerOptions();
-  const std::vector<SilhouetteView> views = testing::RenderedViews(model, shape, truth, testing::TestRing(4), options.contour_samples);
-  std::vector<const SilhouetteView*> pointers;
-  for (const SilhouetteView& view : views) pointers.push_back(&view);
-  const PoseFitter fitter(model, rig, shape, options);
-  const int hand = *model.Tree().Find("LeftHand");
-  const Eigen::Vector3d true_hand = JointPositions(model, shape, truth).col(hand);
-  const auto fit_from = [&](const Pose& start, double* hand_error_mm) {
-    const Eigen::VectorXd parameters = rig.FromPose(start);
-    const PoseFitResult fit = fitter.Fit(pointers, parameters, parameters, 1.0, options.max_iterations);
-    *hand_error_mm = 1000 * (JointPositions(model, shape, rig.ToPose(fit.parameters)).col(hand) - true_hand).norm();
-    return fit.cost;
-  };
+  const Pose standing = StandingWithTheRightArmLowered(model, shape);
+  const LeftHandFit fit(LowerArms(model, shape, standing, up, {"Left"}, 75 * M_PI / 180));
   double hanging_mm = 0, held_out_mm = 0;
-  const double hanging_cost = fit_from(LowerArms(model, shape, standing, up, {"Left"}, 0.25), &hanging_mm);
-  const double held_out_cost = fit_from(LowerArms(model, shape, standing, up, {"Left"}, 1.4), &held_out_mm);
+  const double hanging_cost = fit.From(LowerArms(model, shape, standing, up, {"Left"}, 0.25), &hanging_mm);
+  const double held_out_cost = fit.From(LowerArms(model, shape, standing, up, {"Left"}, 1.4), &held_out_mm);
   std::printf("left hand from hanging: %.0f mm (cost %.1f); from held out: %.0f mm (cost %.1f)\n", hanging_mm, hanging_cost,
               held_out_mm, held_out_cost);
   EXPECT_GT(hanging_mm, 150.0);
   EXPECT_LT(held_out_mm, 50.0);
   EXPECT_LT(held_out_cost, hanging_cost);
+}
+
+// The twisted-arm start: the upper arm turns about its own length, so the elbow stays and a bent
+// forearm's hand swings round the upper arm's line by the twist, at the same distance from it.
+TEST(TrackerTest, TwistArmSwingsTheForearmRoundTheUpperArm) {
+  const BodyModel& model = DefaultModel();
+  const BodyShape shape = BodyShape::Mean(model);
+  Pose bent = LowerArms(model, shape, Pose::Rest(model), Eigen::Vector3d::UnitY(), {"Left"}, 1.0);
+  bent.bone_rotations_rad.col(*model.Tree().Find("LeftForeArm")) << 1.2, 0, 0;
+  const Eigen::Matrix3Xd before = JointPositions(model, shape, bent);
+  const Eigen::Matrix3Xd after = JointPositions(model, shape, TwistArm(model, bent, "Left", M_PI / 2));
+  const int shoulder = *model.Tree().Find("LeftArm"), elbow = *model.Tree().Find("LeftForeArm");
+  const int hand = *model.Tree().Find("LeftHand");
+  EXPECT_LT((after.col(elbow) - before.col(elbow)).norm(), 1e-9);
+  const Eigen::Vector3d axis = (before.col(elbow) - before.col(shoulder)).normalized();
+  const auto across = [&](const Eigen::Matrix3Xd& joints) {
+    const Eigen::Vector3d v = joints.col(hand) - joints.col(elbow);
+    return Eigen::Vector3d(v - v.dot(axis) * axis);
+  };
+  const Eigen::Vector3d from = across(before), to = across(after);
+  ASSERT_GT(from.norm(), 0.05);  // the forearm is bent well away from the upper arm's line
+  EXPECT_NEAR(to.norm(), from.norm(), 1e-9);
+  EXPECT_NEAR(std::acos(from.normalized().dot(to.normalized())), M_PI / 2, 1e-6);
+  // The other arm and the legs stay.
+  const int right_hand = *model.Tree().Find("RightHand");
+  EXPECT_LT((after.col(right_hand) - before.col(right_hand)).norm(), 1e-9);
+}
+
+// Why the arm recheck also twists the upper arm: a body with its left arm held out and the
+// forearm bent, seen by a four-camera ring, fitted from the truth but the upper arm twisted a
+// quarter turn. From there the fit keeps the forearm pointing the wrong way; twisted back a
+// quarter turn it finds the hand, at a lower cost.
+TEST(TrackerTest, AForearmFoldedTheWrongWayIsFoundFromAQuarterTwist) {
+  const BodyModel& model = DefaultModel();
+  const Rig& rig = DefaultRig();
+  const BodyShape shape = BodyShape::Mean(model);
+  Pose truth = LowerArms(model, shape, StandingWithTheRightArmLowered(model, shape), Eigen::Vector3d::UnitZ(), {"Left"}, 1.0);
+  truth.bone_rotations_rad.col(*model.Tree().Find("LeftForeArm")) << 1.2, 0, 0;
+  const LeftHandFit fit(truth);
+  for (const double twist : {M_PI / 2, -M_PI / 2}) {
+    const Pose wrong = TwistArm(model, truth, "Left", twist);
+    double wrong_mm = 0, back_mm = 0;
+    const double wrong_cost = fit.From(wrong, &wrong_mm);
+    const double back_cost = fit.From(TwistArm(model, rig.ToPose(rig.FromPose(wrong)), "Left", -twist), &back_mm);
+    std::printf("twisted %+.2f rad: left hand %.0f mm (cost %.1f); twisted back: %.0f mm (cost %.1f)\n", twist, wrong_mm,
+                wrong_cost, back_mm, back_cost);
+    EXPECT_GT(wrong_mm, 100.0) << twist;
+    EXPECT_LT(back_mm, 40.0) << twist;
+    EXPECT_LT(back_cost, wrong_cost) << twist;
+  }
 }
 
 // The stride start: the forward thigh swings forward (the foot ahead of the hips along the way
