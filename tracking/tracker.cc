@@ -203,22 +203,33 @@ std::vector<PoseFitResult> Tracker::HeadingPerQuarter(std::vector<PoseFitResult>
   return kept;
 }
 
+void Tracker::RefitFromStarts(const std::vector<const SilhouetteView*>& views, const std::vector<Eigen::VectorXd>& starts,
+                              const Eigen::VectorXd* prior, int max_iterations, const ExtraResiduals& extra, int threads,
+                              const std::string& what, PoseFitResult* fit, int* iterations) const {
+  std::vector<PoseFitResult> trials(starts.size());
+  ParallelFor(static_cast<int>(starts.size()), threads, [&](int i) {
+    trials[i] = fitter_->Fit(views, starts[i], prior != nullptr ? *prior : starts[i], prior != nullptr ? 1.0 : 0.0,
+                             max_iterations, extra);
+  });
+  for (size_t i = 0; i < trials.size(); ++i) {
+    *iterations += trials[i].iterations;
+    spdlog::debug("{} start {}: cost {:.1f} against {:.1f}", what, i, trials[i].cost, fit->cost);
+    if (trials[i].cost < fit->cost) *fit = trials[i];
+  }
+}
+
 void Tracker::TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior,
                              int max_iterations, const ExtraResiduals& extra, PoseFitResult* fit,
                              const std::vector<std::string>& sides, const std::vector<double>& abductions_rad) const {
   int iterations = fit->iterations;
   for (const std::string& side : sides) {
     const Pose from = rig_.ToPose(fit->parameters);
-    PoseFitResult best = *fit;
+    std::vector<Eigen::VectorXd> starts;
     for (double abduction : abductions_rad.empty() ? options_.arm_abductions_rad : abductions_rad) {
-      const Eigen::VectorXd start = rig_.FromPose(LowerArms(model_, shape_, from, world_up_, {side}, abduction));
-      const PoseFitResult trial =
-          fitter_->Fit(views, start, prior != nullptr ? *prior : start, prior != nullptr ? 1.0 : 0.0, max_iterations, extra);
-      iterations += trial.iterations;
-      spdlog::debug("{} arm lowered, {:.2f} rad out: cost {:.1f} against {:.1f}", side, abduction, trial.cost, best.cost);
-      if (trial.cost < best.cost) best = trial;
+      starts.push_back(rig_.FromPose(LowerArms(model_, shape_, from, world_up_, {side}, abduction)));
     }
-    *fit = best;
+    // One after another: the callers run their own fits on all threads.
+    RefitFromStarts(views, starts, prior, max_iterations, extra, 1, side + " arm lowered", fit, &iterations);
   }
   fit->iterations = iterations;
 }
@@ -393,16 +404,10 @@ void Tracker::RecheckArms(const std::vector<const SilhouetteView*>& views, const
       starts.push_back(rig_.FromPose(LowerArms(model_, shape_, from, world_up_, {side}, abduction)));
     }
     for (double twist : {M_PI / 2, -M_PI / 2}) starts.push_back(rig_.FromPose(TwistArm(model_, from, side, twist)));
-    // Independent fits, on all threads; one after another with extra residuals (the physics
-    // prior's contact forces carry over from one fit to the next).
-    std::vector<PoseFitResult> trials(starts.size());
-    ParallelFor(static_cast<int>(starts.size()), extra ? 1 : options_.threads, [&](int i) {
-      trials[i] = fitter_->Fit(views, starts[i], prediction, 1.0, options_.max_iterations, extra);
-    });
-    for (const PoseFitResult& trial : trials) {
-      iterations += trial.iterations;
-      if (trial.cost < fit->cost) *fit = trial;
-    }
+    // On all threads; one after another with extra residuals (the physics prior's contact
+    // forces carry over from one fit to the next).
+    RefitFromStarts(views, starts, &prediction, options_.max_iterations, extra, extra ? 1 : options_.threads,
+                    side + " arm rechecked", fit, &iterations);
   }
   fit->iterations = iterations;
   spdlog::debug("cost {:.1f} jumped; arms rechecked: {:.1f}", before, fit->cost);

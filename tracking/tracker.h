@@ -180,6 +180,12 @@ class Tracker {
   void TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior, int max_iterations,
                       const ExtraResiduals& extra, PoseFitResult* fit, const std::vector<std::string>& sides = {"Left", "Right"},
                       const std::vector<double>& abductions_rad = {}) const;
+  // Fits from each of `starts` (on `threads` threads) with `prior` (null: none) and `extra`,
+  // and keeps the cheapest when it costs less than *fit (of equal costs the first); adds their
+  // iterations to *iterations. `what` names them in the debug log.
+  void RefitFromStarts(const std::vector<const SilhouetteView*>& views, const std::vector<Eigen::VectorXd>& starts,
+                       const Eigen::VectorXd* prior, int max_iterations, const ExtraResiduals& extra, int threads,
+                       const std::string& what, PoseFitResult* fit, int* iterations) const;
   // The views of a frame the fit uses: not empty, not left out.
   std::vector<const SilhouetteView*> Usable(const std::vector<SilhouetteView>& views, std::vector<int>* indices = nullptr) const;
   // Leave-one-out over the usable views from `parameters`: of the views whose silhouettes
