@@ -45,6 +45,20 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 
 }  // namespace
 
+void AddMakeHumanSubjectOptions(CLI::App* command, MakeHumanAttributes* attributes, const std::string& prefix) {
+  attributes->african = attributes->asian = attributes->caucasian = 1.0 / 3.0;
+  command->add_option("--gender", attributes->gender, prefix + "0 female .. 1 male")->capture_default_str();
+  command->add_option("--age", attributes->age, prefix + "0.5 = 25 years .. 1 = 90 years")->capture_default_str();
+  command->add_option("--muscle", attributes->muscle, prefix + "0 .. 1")->capture_default_str();
+  command->add_option("--weight", attributes->weight, prefix + "0 .. 1")->capture_default_str();
+  command->add_option("--height", attributes->height, prefix + "0 .. 1 (0.5 neutral)")->capture_default_str();
+  command->add_option("--proportions", attributes->proportions, prefix + "0 .. 1 (0.5 neutral)")->capture_default_str();
+  command->add_option("--african", attributes->african, prefix + "ethnic mix, normalised to sum 1 (all 0: the base mesh's form)")
+      ->capture_default_str();
+  command->add_option("--asian", attributes->asian, prefix + "ethnic mix")->capture_default_str();
+  command->add_option("--caucasian", attributes->caucasian, prefix + "ethnic mix")->capture_default_str();
+}
+
 CommandRunner DefineMakeHumanPack(CLI::App* command) {
   struct Options {
     std::string assets;
@@ -118,13 +132,7 @@ CommandRunner DefineMakeHumanSubject(CLI::App* command) {
   command->add_option("--out", options->out, "Mesh of the subject's body (.ply, .obj, ...)")->required();
   command->add_option("--model-out", options->model_out,
                       "Also write the subject as a body model file (cmu_mb skeleton and weights)");
-  command->add_option("--gender", options->attributes.gender, "0 female .. 1 male")->capture_default_str();
-  command->add_option("--age", options->attributes.age, "0.5 = 25 years .. 1 = 90 years")->capture_default_str();
-  command->add_option("--muscle", options->attributes.muscle, "0 .. 1")->capture_default_str();
-  command->add_option("--weight", options->attributes.weight, "0 .. 1")->capture_default_str();
-  command->add_option("--height", options->attributes.height, "0 .. 1 (0.5 neutral)")->capture_default_str();
-  command->add_option("--proportions", options->attributes.proportions, "0 .. 1 (0.5 neutral)")
-      ->capture_default_str();
+  AddMakeHumanSubjectOptions(command, &options->attributes);
   command->footer("Example: mocap makehuman-subject --gender 1 --height 0.8 --out tall_man.ply");
   return [options]() {
     const fs::path pack = options->pack.empty() ? ShippedMakeHumanPack(DataDir()) : fs::path(options->pack);
@@ -208,9 +216,7 @@ CommandRunner DefineRetarget(CLI::App* command) {
   command->add_option("--out", options->out, "Output folder: model.mbm and poses/<frame>.json")->required();
   command->add_option("--pack", options->pack, "MakeHuman asset pack (default: the shipped one)");
   command->add_option("--fps", options->fps, "Frame rate of the output")->capture_default_str();
-  command->add_option("--gender", options->attributes.gender, "Subject: 0 female .. 1 male")->capture_default_str();
-  command->add_option("--height", options->attributes.height, "Subject: 0 .. 1 (0.5 neutral)")->capture_default_str();
-  command->add_option("--weight", options->attributes.weight, "Subject: 0 .. 1")->capture_default_str();
+  AddMakeHumanSubjectOptions(command, &options->attributes, "Subject: ");
   command->add_option("--sheet", options->sheet, "Also render frames of the result, side view, into this PNG");
   command->add_option("--sheet-frames", options->sheet_frames, "Frames on the sheet")->capture_default_str();
   command->footer(

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "app/makehuman_commands.h"
 #include "capture/camera_rig.h"
 #include "capture/contact_sheet.h"
 #include "capture/image_util.h"
@@ -55,11 +56,7 @@ CommandRunner DefineRender(CLI::App* command) {
   command->add_option("--model", options->model, "Body model file (default: the shipped model)");
   command->add_option("--body-json", options->body_json,
                       "Bone lengths and shape from a JSON file (fit-scan --json, or a tracker frame)");
-  command->add_option("--gender", options->attributes.gender, "MakeHuman: 0 female .. 1 male")->capture_default_str();
-  command->add_option("--age", options->attributes.age, "MakeHuman: 0 .. 1 (0.5 is 25 years)")->capture_default_str();
-  command->add_option("--muscle", options->attributes.muscle, "MakeHuman: 0 .. 1")->capture_default_str();
-  command->add_option("--weight", options->attributes.weight, "MakeHuman: 0 .. 1")->capture_default_str();
-  command->add_option("--height", options->attributes.height, "MakeHuman: 0 .. 1")->capture_default_str();
+  AddMakeHumanSubjectOptions(command, &options->attributes, "MakeHuman: ");
   command->add_option("--calibration", options->calibration,
                       "Camera rig from a calibration.toml (default: a ring, see --ring)");
   command->add_option("--scale", options->scale, "Scale the calibration's images by this factor")->capture_default_str();

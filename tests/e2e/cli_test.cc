@@ -119,11 +119,36 @@ TEST(CliTest, ScanCorpusFromTheShippedAssets) {
   EXPECT_EQ(negative_ridge.exit_code, 2);
   EXPECT_THAT(negative_ridge.output, HasSubstr("template ridge must be >= 0"));
 
-  const RunResult subject = RunMocap("makehuman-subject --height 1 --out " + (dir / "tall.ply").string());
+  // The base mesh's form (no ethnic target) with the full max-height target (data/makehuman/README.md).
+  const RunResult subject = RunMocap("makehuman-subject --height 1 --african 0 --asian 0 --caucasian 0 --out " +
+                                     (dir / "tall.ply").string());
   ASSERT_EQ(subject.exit_code, 0) << subject.output;
   const Mesh tall = ReadMesh(dir / "tall.ply");
   EXPECT_NEAR(tall.vertices.row(1).maxCoeff() - tall.vertices.row(1).minCoeff(), 2.39, 0.01);
   EXPECT_EQ(RunMocap("makehuman-subject --age 0.2 --out " + (dir / "child.ply").string()).exit_code, 2);
+}
+
+// The young average gender targets are empty: a woman and a man differ through the ethnic
+// targets, which the commands start at MakeHuman's default mix (a third each).
+TEST(CliTest, MakeHumanSubjectGenderShapesTheBody) {
+  const fs::path dir = TestDir("makehuman_gender");
+  const auto subject = [&dir](const std::string& name, const std::string& options) {
+    const fs::path path = dir / (name + ".ply");
+    const RunResult run = RunMocap("makehuman-subject " + options + " --out " + path.string());
+    EXPECT_EQ(run.exit_code, 0) << run.output;
+    return ReadMesh(path).vertices;
+  };
+  const auto largest_difference_m = [](const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
+    return (a - b).colwise().norm().maxCoeff();
+  };
+  const Eigen::Matrix3Xd woman = subject("woman", "--gender 0");
+  const Eigen::Matrix3Xd man = subject("man", "--gender 1");
+  EXPECT_GT(largest_difference_m(woman, man), 0.05);
+  // With no ethnic target at all, gender has nothing to act on at average muscle and weight.
+  const std::string no_ethnic = " --african 0 --asian 0 --caucasian 0";
+  EXPECT_LT(largest_difference_m(subject("base_woman", "--gender 0" + no_ethnic), subject("base_man", "--gender 1" + no_ethnic)),
+            1e-6);
+  EXPECT_EQ(RunMocap("makehuman-subject --african -1 --out " + (dir / "bad.ply").string()).exit_code, 2);
 }
 
 TEST(CliTest, RetargetWritesFramesThatPoseMeshReads) {
