@@ -6,7 +6,6 @@
 #include <atomic>
 #include <limits>
 #include <chrono>
-#include <map>
 #include <mutex>
 #include <random>
 #include <set>
@@ -37,22 +36,24 @@ BvhMotion SingleFrame(const BvhMotion& motion, int frame) {
   return single;
 }
 
-// The default rig as a retarget target for one subject's shaped mesh; bones follow either the
-// cmu_mb joint whose reference list names them, or the source joint of their own name.
+// Distance from `point` to the segment from `head` to `tail`.
+double DistanceToSegment(const Eigen::Vector3d& point, const Eigen::Vector3d& head, const Eigen::Vector3d& tail) {
+  const Eigen::Vector3d along = tail - head;
+  const double t = along.squaredNorm() > 0 ? std::clamp((point - head).dot(along) / along.squaredNorm(), 0.0, 1.0) : 0.0;
+  return (point - head - t * along).norm();
+}
+
+// The default rig as a retarget target for one subject's shaped mesh; bones follow either a
+// cmu_mb joint (below) or the source joint of their own name.
+//
+// The default-rig bones that cmu_mb's reference lists name follow the cmu_mb bone they lie
+// along on the subject (the one nearest the bone's midpoint), not the list that names them: the
+// lists put the lowest neck bone (neck01, along cmu_mb's Neck) under Neck1 and the two above it
+// under Neck, which folded the neck whenever a clip's Neck and Neck1 point apart (the corpus'
+// posed cmu_mb neck was 7–38 mm long against 35–64 at rest).
 RetargetSkeleton DefaultRigSkeleton(const MakeHumanAssets& assets, const Eigen::Matrix3Xd& vertices,
                                     bool follow_own_names, const BvhMotion& source) {
   const MakeHumanRig& rig = assets.DefaultRig();
-  std::map<std::string, std::string> cmu_joint_of;
-  for (const MakeHumanRig::Bone& bone : assets.CmuRig().bones) {
-    // CMU hand, finger and thumb joints are near gimbal lock and noisy, and a direction
-    // alignment leaves the palm's twist undetermined: hands keep their rest pose relative to
-    // the forearm instead.
-    if (bone.name.find("Finger") != std::string::npos || bone.name.find("Thumb") != std::string::npos ||
-        bone.name.find("Hand") != std::string::npos || bone.name.find("Shoulder") != std::string::npos) {
-      continue;
-    }
-    for (const std::string& reference : bone.reference) cmu_joint_of.emplace(reference, bone.name);
-  }
   RetargetSkeleton skeleton;
   std::vector<std::string> heads, tails;
   for (const MakeHumanRig::Bone& bone : rig.bones) {
@@ -60,16 +61,44 @@ RetargetSkeleton DefaultRigSkeleton(const MakeHumanAssets& assets, const Eigen::
     skeleton.parents.push_back(bone.parent.empty() ? -1 : *rig.FindBone(bone.parent));
     heads.push_back(bone.head_joint);
     tails.push_back(bone.tail_joint);
-    std::string joint;
-    if (follow_own_names) {
-      if (source.FindJoint(bone.name)) joint = bone.name;
-    } else if (const auto it = cmu_joint_of.find(bone.name); it != cmu_joint_of.end()) {
-      joint = it->second;
-    }
-    skeleton.source_joints.push_back(joint);
   }
   skeleton.heads_m = RigJointPositions(rig, heads, vertices);
   skeleton.tails_m = RigJointPositions(rig, tails, vertices);
+
+  std::vector<int> followed;  // cmu_mb bones a default-rig bone may follow
+  std::set<std::string> referenced;
+  const MakeHumanRig& cmu_rig = assets.CmuRig();
+  for (int b = 0; b < static_cast<int>(cmu_rig.bones.size()); ++b) {
+    const MakeHumanRig::Bone& bone = cmu_rig.bones[b];
+    // CMU hand, finger and thumb joints are near gimbal lock and noisy, and a direction
+    // alignment leaves the palm's twist undetermined: hands keep their rest pose relative to
+    // the forearm instead.
+    if (bone.name.find("Finger") != std::string::npos || bone.name.find("Thumb") != std::string::npos ||
+        bone.name.find("Hand") != std::string::npos || bone.name.find("Shoulder") != std::string::npos) {
+      continue;
+    }
+    followed.push_back(b);
+    referenced.insert(bone.reference.begin(), bone.reference.end());
+  }
+  const MakeHumanSkeleton cmu = CmuSkeleton(assets, vertices);
+  for (size_t b = 0; b < rig.bones.size(); ++b) {
+    std::string joint;
+    if (follow_own_names) {
+      if (source.FindJoint(rig.bones[b].name)) joint = rig.bones[b].name;
+    } else if (referenced.count(rig.bones[b].name) > 0) {
+      const Eigen::Vector3d middle = 0.5 * (skeleton.heads_m.col(static_cast<Eigen::Index>(b)) +
+                                            skeleton.tails_m.col(static_cast<Eigen::Index>(b)));
+      double nearest = std::numeric_limits<double>::infinity();
+      for (int c : followed) {
+        const double distance = DistanceToSegment(middle, cmu.heads_m.col(c), cmu.tails_m.col(c));
+        if (distance < nearest) {
+          nearest = distance;
+          joint = cmu_rig.bones[c].name;
+        }
+      }
+    }
+    skeleton.source_joints.push_back(joint);
+  }
   return skeleton;
 }
 
@@ -130,10 +159,7 @@ SynthesizedScan SynthesizeScan(const MakeHumanAssets& assets, const Eigen::Matri
     int nearest = 0;
     double nearest_distance = std::numeric_limits<double>::infinity();
     for (int bone = 0; bone < static_cast<int>(target.bone_names.size()); ++bone) {
-      const Eigen::Vector3d head = target.heads_m.col(bone);
-      const Eigen::Vector3d along = target.tails_m.col(bone) - head;
-      const double t = along.squaredNorm() > 0 ? std::clamp((joint - head).dot(along) / along.squaredNorm(), 0.0, 1.0) : 0.0;
-      const double distance = (joint - head - t * along).norm();
+      const double distance = DistanceToSegment(joint, target.heads_m.col(bone), target.tails_m.col(bone));
       if (distance < nearest_distance - 1e-9) {
         nearest_distance = distance;
         nearest = bone;

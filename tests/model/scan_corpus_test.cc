@@ -125,6 +125,36 @@ TEST(ScanCorpusTest, RejectsImpossiblePlans) {
   EXPECT_THROW(WriteScanCorpus(Assets(), Poses(), options, TestDir("bad"), false), InputError);
 }
 
+// Posed from CMU clips, the cmu_mb bones keep their rest lengths: each default-rig bone follows
+// the cmu_mb bone it lies along (the assets' reference lists had the neck's order swapped, and the
+// posed neck folded to a fraction of its length).
+TEST(ScanCorpusTest, PosedCmuBonesKeepTheirLength) {
+  MakeHumanAttributes attributes;
+  attributes.african = attributes.asian = attributes.caucasian = 1.0 / 3.0;
+  attributes.gender = 0.9;
+  const Eigen::Matrix3Xd shaped = Assets().ShapedVertices(attributes);
+  const MakeHumanSkeleton rest = CmuSkeleton(Assets(), shaped);
+  const std::vector<std::string> joint_names = CmuJointNames(Assets());
+  const auto joint = [&joint_names](const std::string& name) {
+    return std::find(joint_names.begin(), joint_names.end(), name) - joint_names.begin();
+  };
+  int clip_poses = 0;
+  for (const ScanPose& pose : Poses()) {
+    if (pose.on_default_rig) continue;
+    ++clip_poses;
+    const SynthesizedScan scan = SynthesizeScan(Assets(), shaped, pose);
+    for (size_t b = 0; b < rest.bone_names.size(); ++b) {
+      const MakeHumanRig::Bone& bone = Assets().CmuRig().bones[b];
+      const double rest_mm = 1000 * rest.LengthsM()[static_cast<Eigen::Index>(b)];
+      const double posed_mm =
+          1000 * (scan.cmu_joints_m.col(joint(bone.tail_joint)) - scan.cmu_joints_m.col(joint(bone.head_joint))).norm();
+      // Joints off every default-rig bone (a few mm) move with the nearest one.
+      EXPECT_NEAR(posed_mm, rest_mm, 0.1 * rest_mm + 3) << bone.name << " in " << pose.label;
+    }
+  }
+  EXPECT_GT(clip_poses, 10);
+}
+
 TEST(DualQuaternionSkinningTest, KeepsVolumeWhereLinearBlendingCollapses) {
   // Two bones meeting at the origin; the second turns 120° about z. A vertex 5 cm off the
   // joint, weighted half and half: linear blending pulls it towards the joint, dual
