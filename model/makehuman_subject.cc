@@ -46,7 +46,10 @@ std::vector<std::string> CmuJointNames(const MakeHumanAssets& assets) {
 }
 
 MakeHumanSkeleton CmuSkeleton(const MakeHumanAssets& assets, const Eigen::Matrix3Xd& vertices_m) {
-  const MakeHumanRig& rig = assets.CmuRig();
+  return RigSkeleton(assets.CmuRig(), vertices_m);
+}
+
+MakeHumanSkeleton RigSkeleton(const MakeHumanRig& rig, const Eigen::Matrix3Xd& vertices_m) {
   MakeHumanSkeleton skeleton;
   std::vector<std::string> heads, tails;
   for (const MakeHumanRig::Bone& bone : rig.bones) {

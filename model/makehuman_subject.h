@@ -26,6 +26,8 @@ struct MakeHumanSkeleton {
   Eigen::VectorXd LengthsM() const { return (tails_m - heads_m).colwise().norm().transpose(); }
 };
 MakeHumanSkeleton CmuSkeleton(const MakeHumanAssets& assets, const Eigen::Matrix3Xd& vertices_m);
+// The same for any rig of the assets (the default rig's 163 bones, say).
+MakeHumanSkeleton RigSkeleton(const MakeHumanRig& rig, const Eigen::Matrix3Xd& vertices_m);
 
 // The unique joint names of the cmu_mb rig (bone heads and tails), in a fixed order.
 std::vector<std::string> CmuJointNames(const MakeHumanAssets& assets);

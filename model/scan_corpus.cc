@@ -54,16 +54,12 @@ double DistanceToSegment(const Eigen::Vector3d& point, const Eigen::Vector3d& he
 RetargetSkeleton DefaultRigSkeleton(const MakeHumanAssets& assets, const Eigen::Matrix3Xd& vertices,
                                     bool follow_own_names, const BvhMotion& source) {
   const MakeHumanRig& rig = assets.DefaultRig();
+  const MakeHumanSkeleton rest = RigSkeleton(rig, vertices);
   RetargetSkeleton skeleton;
-  std::vector<std::string> heads, tails;
-  for (const MakeHumanRig::Bone& bone : rig.bones) {
-    skeleton.bone_names.push_back(bone.name);
-    skeleton.parents.push_back(bone.parent.empty() ? -1 : *rig.FindBone(bone.parent));
-    heads.push_back(bone.head_joint);
-    tails.push_back(bone.tail_joint);
-  }
-  skeleton.heads_m = RigJointPositions(rig, heads, vertices);
-  skeleton.tails_m = RigJointPositions(rig, tails, vertices);
+  skeleton.bone_names = rest.bone_names;
+  skeleton.parents = rest.parents;
+  skeleton.heads_m = rest.heads_m;
+  skeleton.tails_m = rest.tails_m;
 
   std::vector<int> followed;  // cmu_mb bones a default-rig bone may follow
   std::set<std::string> referenced;
