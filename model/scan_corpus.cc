@@ -16,6 +16,7 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/file_util.h"
+#include "core/geometry.h"
 #include "core/log.h"
 #include "core/progress.h"
 #include "model/dual_quaternion_skinning.h"
@@ -34,13 +35,6 @@ BvhMotion SingleFrame(const BvhMotion& motion, int frame) {
   BvhMotion single = motion;
   single.values = motion.values.row(frame);
   return single;
-}
-
-// Distance from `point` to the segment from `head` to `tail`.
-double DistanceToSegment(const Eigen::Vector3d& point, const Eigen::Vector3d& head, const Eigen::Vector3d& tail) {
-  const Eigen::Vector3d along = tail - head;
-  const double t = along.squaredNorm() > 0 ? std::clamp((point - head).dot(along) / along.squaredNorm(), 0.0, 1.0) : 0.0;
-  return (point - head - t * along).norm();
 }
 
 // The default rig as a retarget target for one subject's shaped mesh; bones follow either a
@@ -86,7 +80,7 @@ RetargetSkeleton DefaultRigSkeleton(const MakeHumanAssets& assets, const Eigen::
                                             skeleton.tails_m.col(static_cast<Eigen::Index>(b)));
       double nearest = std::numeric_limits<double>::infinity();
       for (int c : followed) {
-        const double distance = DistanceToSegment(middle, cmu.heads_m.col(c), cmu.tails_m.col(c));
+        const double distance = SegmentDistance(middle, cmu.heads_m.col(c), cmu.tails_m.col(c));
         if (distance < nearest) {
           nearest = distance;
           joint = cmu_rig.bones[c].name;
@@ -155,7 +149,7 @@ SynthesizedScan SynthesizeScan(const MakeHumanAssets& assets, const Eigen::Matri
     int nearest = 0;
     double nearest_distance = std::numeric_limits<double>::infinity();
     for (int bone = 0; bone < static_cast<int>(target.bone_names.size()); ++bone) {
-      const double distance = DistanceToSegment(joint, target.heads_m.col(bone), target.tails_m.col(bone));
+      const double distance = SegmentDistance(joint, target.heads_m.col(bone), target.tails_m.col(bone));
       if (distance < nearest_distance - 1e-9) {
         nearest_distance = distance;
         nearest = bone;

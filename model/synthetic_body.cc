@@ -6,6 +6,7 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "core/geometry.h"
 #include "core/log.h"
 
 namespace mocap {
@@ -57,13 +58,6 @@ constexpr BoneSpec kBones[] = {
 constexpr int kNumBones = static_cast<int>(sizeof(kBones) / sizeof(kBones[0]));
 
 Eigen::Vector3d ToVector(const double* values) { return {values[0], values[1], values[2]}; }
-
-// Distance from a point to the segment [a, b].
-double SegmentDistance(const Eigen::Vector3d& point, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  const Eigen::Vector3d ab = b - a;
-  const double t = ab.squaredNorm() > 0 ? std::clamp((point - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
-  return (point - (a + t * ab)).norm();
-}
 
 // The name shared by a left/right pair ("LeftArm" and "RightArm" give "Arm"), so that the shape
 // basis is symmetric.
