@@ -47,6 +47,9 @@ CommandRunner DefineLearn(CLI::App* command) {
       ->capture_default_str();
   command->add_option("--components", options->learning.num_shape_components, "Shape components")
       ->capture_default_str();
+  command->add_option("--length-components", options->learning.num_length_components,
+                      "Principal components of the subjects' bone lengths kept for the tracker's length prior")
+      ->capture_default_str();
   command->add_option("--holdout", options->learning.holdout_subjects,
                       "Last subjects of the index kept out of learning and fitted with fit-scan")
       ->capture_default_str();
@@ -126,6 +129,7 @@ CommandRunner DefineLearn(CLI::App* command) {
                            {"negative_weight_fraction", report.negative_weight_fraction},
                            {"shape_basis_max_mm", report.shape_basis.max_mm},
                            {"shape_basis_p99_mm", report.shape_basis.p99_mm},
+                           {"length_component_variance", report.length_component_variance},
                            {"seconds", report.seconds},
                            {"peak_memory_mb", report.peak_memory_mb}};
     const fs::path report_path = options->report.empty() ? fs::path(options->out + ".report.json") : fs::path(options->report);

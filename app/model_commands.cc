@@ -129,6 +129,8 @@ CommandRunner DefineModelInfo(CLI::App* command) {
     std::printf("faces:            %zu\n", model.Data().faces.size());
     std::printf("bones:            %d (root %s)\n", model.NumBones(), tree.Name(tree.Root()).c_str());
     std::printf("shape components: %d\n", model.NumShapeComponents());
+    std::printf("length components: %d%s\n", static_cast<int>(model.LengthComponents().cols()),
+                model.LengthComponents().cols() > 0 ? " (the subjects' proportions, for the tracker's length prior)" : "");
     std::printf("weights:          %d (at most %d per vertex)\n", model.NumWeights(),
                 model.MaxWeightsPerVertex());
     std::printf("memory:           %.2f MB\n", model.MemoryBytes() / 1e6);

@@ -49,6 +49,9 @@ BodyModel::BodyModel(BodyModelData data) : data_(std::move(data)) {
   Require(data_.shape_stddev.size() == data_.shape_basis.cols() && AllFinite(data_.shape_stddev) &&
               (data_.shape_stddev.array() > 0).all(),
           "one positive standard deviation per shape component expected");
+  Require((data_.length_components_m.cols() == 0 || data_.length_components_m.rows() == num_bones) &&
+              AllFinite(data_.length_components_m),
+          "length components must be finite, one row per bone");
 
   // Skinning weights: compressed rows, bones in range, rows summing to one, and every bone of a
   // row within the BFS distance of the row's heaviest bone.

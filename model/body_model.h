@@ -55,6 +55,12 @@ struct BodyModelData {
   Eigen::MatrixXf shape_basis;
   // Standard deviation of each shape score over the training subjects (K); 1 when unknown.
   Eigen::VectorXd shape_stddev;
+  // The training subjects' proportions: principal components of their bone lengths (B x k),
+  // column j the j-th direction (largest spread first) scaled by its standard deviation, in
+  // metres; so ℓ̄ + Σ_j c_j · column j with c_j ~ N(0, 1) spans the subjects the model was
+  // learned from. The body fitter's length prior lets a person's lengths move along these (the
+  // first is size with the subjects' proportions). Empty (k = 0) when unknown.
+  Eigen::MatrixXd length_components_m;
 
   // Sparse skinning weights (compressed rows): vertex v's weights are entries
   // [weight_offsets[v], weight_offsets[v+1]) of weight_bones / weight_values; each row sums to 1.
@@ -93,6 +99,7 @@ class BodyModel {
   int MaxWeightsPerVertex() const { return max_weights_per_vertex_; }
 
   const Eigen::VectorXd& MeanBoneLengths() const { return data_.mean_bone_lengths_m; }
+  const Eigen::MatrixXd& LengthComponents() const { return data_.length_components_m; }
   const Eigen::Quaterniond& RestRotation(int bone) const { return data_.rest_rotations[bone]; }
   Eigen::Vector3d ChildOffset(int bone) const { return data_.child_offsets.col(bone); }
 

@@ -185,6 +185,7 @@ bool LearningOptions::Check() const {
   };
   require(rounds >= 1, "rounds must be at least 1");
   require(num_shape_components >= 0, "shape components must be >= 0");
+  require(num_length_components >= 0, "length components must be >= 0");
   require(holdout_subjects >= 0, "held-out subjects must be >= 0");
   require(length_ridge >= 0, "length ridge must be >= 0");
   require(template_ridge >= 0, "template ridge must be >= 0");
@@ -519,6 +520,28 @@ BodyModel LearnBodyModel(const ScanCorpusIndex& corpus, const LearningRig& rig, 
                          std::sqrt(variance / std::max(1, training_subjects - 1));
   }
 
+  // The subjects' proportions: principal components of their lengths, each scaled by its
+  // standard deviation and signed so that its lengths sum to >= 0 (the first grows the body).
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> length_eigen(centred_lengths * centred_lengths.transpose() /
+                                                                    std::max(1, training_subjects - 1));
+  // (Optional for the model: fewer when the subjects span fewer.)
+  const int length_components = std::min({options.num_length_components, num_bones, training_subjects - 1});
+  if (length_components < options.num_length_components) {
+    spdlog::warn("learn: {} training subjects give {} length components, not {}", training_subjects, length_components,
+                 options.num_length_components);
+  }
+  Eigen::MatrixXd length_components_m(num_bones, length_components);
+  const double length_variance = std::max(length_eigen.eigenvalues().sum(), 1e-30);
+  report->length_component_variance.clear();
+  for (int k = 0; k < length_components; ++k) {
+    const int column = num_bones - 1 - k;  // eigenvalues ascend
+    const double variance = std::max(length_eigen.eigenvalues()[column], 0.0);
+    Eigen::VectorXd direction = length_eigen.eigenvectors().col(column);
+    if (direction.sum() < 0) direction = -direction;
+    length_components_m.col(k) = direction * std::sqrt(variance);
+    report->length_component_variance.push_back(variance / length_variance);
+  }
+
   BodyModelData data = rig.skeleton;
   data.name = "learned from " + corpus.folder.filename().string() + " (" + std::to_string(training_subjects) +
               " subjects, " + std::to_string(training_scans.size()) + " scans, rig " + rig.name + ")";
@@ -527,6 +550,7 @@ BodyModel LearnBodyModel(const ScanCorpusIndex& corpus, const LearningRig& rig, 
   data.length_basis = length_basis.cast<float>();
   data.shape_basis = shape_basis.cast<float>();
   data.shape_stddev = Eigen::VectorXd::Ones(components);
+  data.length_components_m = length_components_m;
   data.weight_offsets = {0};
   int negative = 0;
   for (const auto& row : weights) {

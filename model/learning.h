@@ -48,6 +48,10 @@ struct LearningOptions {
   WeightConstraint weights = WeightConstraint::kNonNegative;
   // Columns of the shape basis.
   int num_shape_components = 10;
+  // Principal components of the training subjects' bone lengths kept in the model
+  // (BodyModelData::length_components_m); over the shipped corpus the first four hold 98 % of
+  // the lengths' variance (size alone 90 %). At most one fewer than the training subjects.
+  int num_length_components = 4;
   // Subjects (the last ones of the index) kept out of learning and fitted with FitScan.
   int holdout_subjects = 0;
   // Ridge weight of the bone-length regression, relative to the data's scale.
@@ -101,6 +105,8 @@ struct LearningReport {
   // Sum-to-one and non-negativity of the learned weights.
   double negative_weight_fraction = 0;
   ShapeBasisSpread shape_basis;
+  // The share of the training subjects' bone-length variance each kept length component holds.
+  std::vector<double> length_component_variance;
   double seconds = 0;
   double peak_memory_mb = 0;
 };

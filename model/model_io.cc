@@ -42,6 +42,10 @@ void WriteBodyModel(const BodyModel& model, const std::filesystem::path& path) {
   payload["length_basis_f32"] = Blob(data.length_basis.data(), data.length_basis.size());
   payload["shape_basis_f32"] = Blob(data.shape_basis.data(), data.shape_basis.size());
   payload["shape_stddev"] = Blob(data.shape_stddev.data(), data.shape_stddev.size());
+  if (data.length_components_m.cols() > 0) {
+    payload["num_length_components"] = data.length_components_m.cols();
+    payload["length_components_m"] = Blob(data.length_components_m.data(), data.length_components_m.size());
+  }
   payload["weight_offsets_i32"] = Blob(data.weight_offsets.data(), data.weight_offsets.size());
   payload["weight_bones_i32"] = Blob(data.weight_bones.data(), data.weight_bones.size());
   payload["weight_values_f32"] = Blob(data.weight_values.data(), data.weight_values.size());
@@ -101,6 +105,11 @@ BodyModel ReadBodyModel(const std::filesystem::path& path) {
   reader.Array("shape_basis_f32", data.shape_basis.size(), data.shape_basis.data());
   data.shape_stddev.resize(static_cast<Eigen::Index>(num_components));
   reader.Array("shape_stddev", num_components, data.shape_stddev.data());
+  if (payload.contains("num_length_components")) {
+    const size_t num_length_components = reader.Count("num_length_components", 0, static_cast<int64_t>(num_bones));
+    data.length_components_m.resize(static_cast<Eigen::Index>(num_bones), static_cast<Eigen::Index>(num_length_components));
+    reader.Array("length_components_m", num_bones * num_length_components, data.length_components_m.data());
+  }
   data.weight_offsets = reader.Vector<int32_t>("weight_offsets_i32", num_vertices + 1);
   data.weight_bones = reader.Vector<int32_t>("weight_bones_i32", num_weights);
   data.weight_values = reader.Vector<float>("weight_values_f32", num_weights);

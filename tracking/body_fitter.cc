@@ -93,6 +93,44 @@ class ChainPriorResidual : public ceres::CostFunction {
   double weight_;
 };
 
+// The length prior with moves along the model's length components: for group g,
+// r_g = w_g (ℓ_g − ℓ0_g − U_g c), and r_j = w_c c_j for each score, over the body block and the
+// score block c (U: the components averaged over each group's bones, G x k).
+class ProportionPriorResidual : public ceres::CostFunction {
+ public:
+  ProportionPriorResidual(Eigen::VectorXd start, Eigen::VectorXd weights, Eigen::MatrixXd components, double score_weight,
+                          int num_parameters)
+      : start_(std::move(start)), weights_(std::move(weights)), components_(std::move(components)), score_weight_(score_weight) {
+    set_num_residuals(static_cast<int>(components_.rows() + components_.cols()));
+    mutable_parameter_block_sizes()->push_back(num_parameters);
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(components_.cols()));
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const Eigen::Index groups = components_.rows(), scores = components_.cols();
+    const int n = parameter_block_sizes()[0];
+    const Eigen::Map<const Eigen::VectorXd> body(parameters[0], groups), c(parameters[1], scores);
+    Eigen::Map<Eigen::VectorXd> r(residuals, groups + scores);
+    r.head(groups) = weights_.cwiseProduct(body - start_ - components_ * c);
+    r.tail(scores) = score_weight_ * c;
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jacobian(jacobians[0], groups + scores, n);
+      jacobian.setZero();
+      jacobian.topLeftCorner(groups, groups).diagonal() = weights_;
+    }
+    if (jacobians != nullptr && jacobians[1] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jacobian(jacobians[1], groups + scores, scores);
+      jacobian.topRows(groups) = -(weights_.asDiagonal() * components_);
+      jacobian.bottomRows(scores) = score_weight_ * Eigen::MatrixXd::Identity(scores, scores);
+    }
+    return true;
+  }
+
+ private:
+  Eigen::VectorXd start_, weights_;
+  Eigen::MatrixXd components_;
+  double score_weight_;
+};
+
 }  // namespace
 
 std::vector<std::vector<int>> SymmetricLengthGroups(const BodyModel& model) {
@@ -161,6 +199,18 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
     const int parent = model.Tree().Parent(groups[g][0]);
     if (parent >= 0 && start_body[g] > 1e-6 && start_body[group_of[parent]] > 1e-6) links.emplace_back(g, group_of[parent]);
   }
+  // The length components per group, when the model has them: then the lengths' prior is the
+  // proportion prior and the plain one holds β only.
+  const int num_scores = options.body_proportion_prior_weight > 0 ? static_cast<int>(model.LengthComponents().cols()) : 0;
+  Eigen::MatrixXd group_components = Eigen::MatrixXd::Zero(num_groups, num_scores);
+  for (int g = 0; g < num_groups; ++g) {
+    for (int bone : groups[g]) {
+      group_components.row(g) += model.LengthComponents().row(bone) / static_cast<double>(groups[g].size());
+    }
+  }
+  const Eigen::VectorXd length_weights = prior_weights.head(num_groups);
+  if (num_scores > 0) prior_weights.head(num_groups).setZero();
+  Eigen::VectorXd scores = Eigen::VectorXd::Zero(num_scores);
   BodyFitResult result;
   for (const BodyFitFrame& frame : frames) result.parameters.push_back(frame.parameters);
   const auto shape_of = [&](const Eigen::VectorXd& x) {
@@ -231,6 +281,11 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
       }
       if (problem.NumResidualBlocks() == 0) break;
       problem.AddResidualBlock(new PriorResidual(start_body, prior_weights), nullptr, body.data());
+      if (num_scores > 0) {
+        problem.AddResidualBlock(new ProportionPriorResidual(start_body.head(num_groups), length_weights, group_components,
+                                                             options.body_proportion_prior_weight, n),
+                                 nullptr, body.data(), scores.data());
+      }
       if (options.body_chain_prior_weight > 0 && !links.empty()) {
         problem.AddResidualBlock(new ChainPriorResidual(links, start_body, options.body_chain_prior_weight, n), nullptr,
                                  body.data());

@@ -41,7 +41,8 @@ bool TrackerOptions::Check() const {
   require(scale_candidates >= 3, "scale_candidates must be at least 3");
   require(window_frames >= 1, "window_frames must be at least 1");
   require(body_frames >= 0 && body_rounds >= 1, "body_frames must not be negative and body_rounds at least 1");
-  require(body_length_prior_weight >= 0 && body_shape_prior_weight > 0 && body_chain_prior_weight >= 0, "body prior weights must be non-negative (shape: positive)");
+  require(body_length_prior_weight >= 0 && body_shape_prior_weight > 0 && body_chain_prior_weight >= 0 &&
+              body_proportion_prior_weight >= 0, "body prior weights must be non-negative (shape: positive)");
   require(threads >= 0, "threads must not be negative");
   return ok;
 }
@@ -80,6 +81,7 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("body_length_prior_weight", &options.body_length_prior_weight);
   reader.Read("body_shape_prior_weight", &options.body_shape_prior_weight);
   reader.Read("body_chain_prior_weight", &options.body_chain_prior_weight);
+  reader.Read("body_proportion_prior_weight", &options.body_proportion_prior_weight);
   reader.Read("arm_check_frames", &options.arm_check_frames);
   reader.Read("arm_abductions_rad", &options.arm_abductions_rad);
   reader.Read("recheck_cost_ratio", &options.recheck_cost_ratio);

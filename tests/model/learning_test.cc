@@ -79,6 +79,44 @@ TEST(LearningTest, LearnedModelBeatsItsStartAndFitsHeldOutSubjects) {
   // for the shape basis, so its size says little here; the shipped model's is checked below).
   EXPECT_GE(report.shape_basis.worst_vertex, 0);
   EXPECT_GE(report.shape_basis.max_mm, report.shape_basis.p99_mm);
+  // The subjects' length components: orthogonal, largest first, their shares of the lengths'
+  // variance at most 1 in all.
+  const Eigen::MatrixXd& components = model.LengthComponents();
+  ASSERT_EQ(components.rows(), model.NumBones());
+  ASSERT_EQ(components.cols(), options.num_length_components);
+  ASSERT_EQ(report.length_component_variance.size(), static_cast<size_t>(options.num_length_components));
+  const Eigen::MatrixXd gram = components.transpose() * components;
+  double shares = 0;
+  for (int k = 0; k < components.cols(); ++k) {
+    for (int j = 0; j < k; ++j) EXPECT_NEAR(gram(j, k), 0.0, 1e-9 * gram(0, 0));
+    if (k > 0) {
+      EXPECT_LE(gram(k, k), gram(k - 1, k - 1));
+    }
+    shares += report.length_component_variance[k];
+  }
+  EXPECT_LE(shares, 1.0 + 1e-9);
+  EXPECT_GT(components.col(0).sum(), 0);
+}
+
+// The shipped model's first length component is the subjects' size: it lengthens every long bone
+// (not only by the mean's proportions: a tall subject's head is not as much larger as his legs)
+// and holds most of the variance; the four kept hold almost all.
+TEST(LearningTest, ShippedModelHoldsItsSubjectsProportions) {
+  const BodyModel model = ReadBodyModel(kData / "models" / "default.mbm");
+  const Eigen::MatrixXd& components = model.LengthComponents();
+  ASSERT_EQ(components.cols(), 4);
+  const Eigen::VectorXd size = components.col(0);
+  const double cosine = size.dot(model.MeanBoneLengths()) / (size.norm() * model.MeanBoneLengths().norm());
+  std::printf("first length component: %.0f mm in all, cosine with the mean lengths %.3f\n", 1000 * size.norm(), cosine);
+  EXPECT_GT(cosine, 0.9);
+  const auto relative = [&](const char* bone) {
+    const int index = *model.Tree().Find(bone);
+    return size[index] / model.MeanBoneLengths()[index];
+  };
+  for (const char* bone : {"LeftUpLeg", "LeftLeg", "LeftArm", "LeftForeArm", "Spine1", "Head"}) EXPECT_GT(relative(bone), 0.05) << bone;
+  EXPECT_GT(relative("LeftUpLeg"), 1.5 * relative("Head"));
+  // Each later component's spread is below the size's.
+  for (int k = 1; k < components.cols(); ++k) EXPECT_LT(components.col(k).norm(), 0.5 * size.norm());
 }
 
 // No vertex of the shipped model's shape basis sticks out of the body. Learned without the

@@ -1,5 +1,7 @@
 #include "model/model_io.h"
 
+#include <cmath>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -55,6 +57,7 @@ TEST(ModelIoTest, RoundTripIsExact) {
   EXPECT_EQ(a.weight_bones, b.weight_bones);
   EXPECT_EQ(a.weight_values, b.weight_values);
   EXPECT_EQ(a.faces, b.faces);
+  EXPECT_EQ(b.length_components_m.cols(), 0);  // the small body has none
 }
 
 TEST(ModelIoTest, DamagedFilesGiveClearErrors) {
@@ -137,6 +140,23 @@ TEST(ModelIoTest, ContentsFailingTheModelChecksAreRejected) {
   nlohmann::json payload = nlohmann::json::from_cbor(bytes.begin() + 32, bytes.end());
   WriteFileAtomically(missing, WithField(bytes, "num_bones", "thirty-one"));
   EXPECT_THAT(ReadError(missing), HasSubstr("field 'num_bones' is not an integer"));
+}
+
+// The subjects' length components (optional) come back exactly; a truncated array is named.
+TEST(ModelIoTest, LengthComponentsRoundTrip) {
+  BodyModelData data = testing::SmallBody().Data();
+  data.length_components_m = Eigen::MatrixXd::Random(static_cast<Eigen::Index>(data.bone_names.size()), 3) * 0.05;
+  const fs::path path = TestFile("components.mbm");
+  WriteBodyModel(BodyModel(data), path);
+  EXPECT_EQ(ReadBodyModel(path).LengthComponents(), data.length_components_m);
+
+  const std::string bytes = ReadFileToString(path);
+  const fs::path short_array = TestFile("short_components.mbm");
+  WriteFileAtomically(short_array, WithField(bytes, "length_components_m", nlohmann::json::binary({1, 2, 3})));
+  EXPECT_THAT(ReadError(short_array), HasSubstr("short_components.mbm: field 'length_components_m' holds 3 bytes"));
+
+  data.length_components_m(0, 1) = std::nan("");
+  EXPECT_THROW(BodyModel{data}, std::invalid_argument);
 }
 
 }  // namespace

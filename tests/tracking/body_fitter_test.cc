@@ -84,6 +84,30 @@ TEST(BodyFitterTest, BodyJacobianMatchesFiniteDifferences) {
 // start, 14.3 mm fitted; the leg comes within 1 cm, the upper arm overshoots by 3 cm): the silhouette cost of the
 // true body, poses refitted, is still higher than the mean body's, so the terms themselves
 // carry a bias this test will show shrinking when it is found.
+// Three poses of a walk by a body of `truth`'s lengths, seen by a ring of four cameras: the
+// silhouettes (kept alive in `views`) and the frames the body fitter starts from (true poses).
+std::vector<BodyFitFrame> WalkFrames(const BodyShape& truth, const TrackerOptions& options,
+                                     std::vector<std::vector<SilhouetteView>>* views) {
+  const BodyModel& model = DefaultModel();
+  const Rig& rig = DefaultRig();
+  RetargetedClip clip = RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, truth, 30);
+  std::vector<Pose> poses = {clip.poses[12], clip.poses[22], clip.poses[32]};
+  CentreMotion(Eigen::Vector2d(0, 0), &poses);
+  // Poses the rig can take (its hinges, limits and fixed bones), so the true body fits exactly.
+  for (Pose& pose : poses) pose = rig.ToPose(rig.FromPose(pose));
+  const Calibration calibration = testing::TestRing(4);
+  views->clear();
+  for (const Pose& pose : poses) views->push_back(testing::RenderedViews(model, truth, pose, calibration, options.contour_samples));
+  std::vector<BodyFitFrame> frames;
+  for (size_t f = 0; f < poses.size(); ++f) {
+    BodyFitFrame frame;
+    for (const SilhouetteView& view : (*views)[f]) frame.views.push_back(&view);
+    frame.parameters = rig.FromPose(poses[f]);
+    frames.push_back(frame);
+  }
+  return frames;
+}
+
 TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
   const BodyModel& model = DefaultModel();
   const Rig& rig = DefaultRig();
@@ -91,25 +115,11 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
   for (const char* name : {"LeftUpLeg", "RightUpLeg", "LeftLeg", "RightLeg"}) truth.bone_lengths_m[Bone(name)] *= 1.08;
   for (const char* name : {"LowerBack", "Spine", "Spine1"}) truth.bone_lengths_m[Bone(name)] *= 0.92;
   for (const char* name : {"LeftArm", "RightArm", "LeftForeArm", "RightForeArm"}) truth.bone_lengths_m[Bone(name)] *= 0.93;
-  RetargetedClip clip = RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, truth, 30);
-  std::vector<Pose> poses = {clip.poses[12], clip.poses[22], clip.poses[32]};
-  CentreMotion(Eigen::Vector2d(0, 0), &poses);
-  // Poses the rig can take (its hinges, limits and fixed bones), so the true body fits exactly.
-  for (Pose& pose : poses) pose = rig.ToPose(rig.FromPose(pose));
-  const Calibration calibration = testing::TestRing(4);
-
   TrackerOptions options;
   options.model_points = 500;
   std::vector<std::vector<SilhouetteView>> views;
-  for (const Pose& pose : poses) views.push_back(testing::RenderedViews(model, truth, pose, calibration, options.contour_samples));
-  std::vector<BodyFitFrame> frames;
+  const std::vector<BodyFitFrame> frames = WalkFrames(truth, options, &views);
   const BodyShape start = BodyShape::Mean(model);
-  for (size_t f = 0; f < poses.size(); ++f) {
-    BodyFitFrame frame;
-    for (const SilhouetteView& view : views[f]) frame.views.push_back(&view);
-    frame.parameters = rig.FromPose(poses[f]);
-    frames.push_back(frame);
-  }
   const BodyFitResult fit = FitBody(model, rig, start, frames, options);
   double start_error = 0, fit_error = 0;
   const std::vector<const char*> seen = {"LeftUpLeg", "LeftLeg", "LowerBack", "Spine", "Spine1", "LeftArm", "LeftForeArm"};
@@ -132,6 +142,52 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
     return shape.bone_lengths_m[Bone("LeftUpLeg")] + shape.bone_lengths_m[Bone("LeftLeg")];
   };
   EXPECT_NEAR(leg(fit.shape), leg(truth), 0.025);
+}
+
+// The proportion prior (TrackerOptions::body_proportion_prior_weight) on a small person whose
+// proportions differ from the mean's (the mean moved along the model's first two length
+// components), fitted from the mean scaled 8 % larger than her: the tracker's scale search
+// measured the benchmark's small woman 8 % large. The fit moves along the components (their
+// span holds the move) and ends nearer the truth than its start, and not farther than with the
+// plain prior (measured 2026-12-21: 21.9 mm at the start, 18.7 with, 19.3 without, mean over the
+// bones the silhouettes see). It does not undo the silhouette terms' pull towards larger bodies
+// (the test above): started at her size, the same fit grew her legs and arms by 1–3 cm (20.4 mm
+// with, 16.2 without). The benchmark measures what it does on whole sequences (README).
+TEST(BodyFitterTest, LengthComponentsShapeTheFitsMove) {
+  const BodyModel& model = DefaultModel();
+  const Eigen::MatrixXd& components = model.LengthComponents();
+  ASSERT_GE(components.cols(), 2);
+  BodyShape truth = BodyShape::Mean(model);
+  truth.bone_lengths_m += -1.0 * components.col(0) - 1.5 * components.col(1);
+  const Eigen::VectorXd& mean = model.MeanBoneLengths();
+  BodyShape start = BodyShape::Mean(model);
+  start.bone_lengths_m *= 1.08 * truth.bone_lengths_m.dot(mean) / mean.squaredNorm();
+  TrackerOptions options;
+  options.model_points = 500;
+  std::vector<std::vector<SilhouetteView>> views;
+  const std::vector<BodyFitFrame> frames = WalkFrames(truth, options, &views);
+  // The share of the fit's move (lengths) that lies in the components' span.
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(components);
+  const Eigen::MatrixXd basis = qr.householderQ() * Eigen::MatrixXd::Identity(components.rows(), components.cols());
+  const auto in_span = [&](const BodyShape& fit) {
+    const Eigen::VectorXd move = fit.bone_lengths_m - start.bone_lengths_m;
+    return (basis * (basis.transpose() * move)).norm() / move.norm();
+  };
+  const std::vector<const char*> seen = {"LeftUpLeg", "LeftLeg", "LowerBack", "Spine", "Spine1", "LeftArm", "LeftForeArm"};
+  const auto error = [&](const BodyShape& shape) {
+    double sum = 0;
+    for (const char* name : seen) sum += std::abs(shape.bone_lengths_m[Bone(name)] - truth.bone_lengths_m[Bone(name)]);
+    return sum / static_cast<double>(seen.size());
+  };
+  const BodyShape with = FitBody(model, DefaultRig(), start, frames, options).shape;
+  options.body_proportion_prior_weight = 0;
+  const BodyShape without = FitBody(model, DefaultRig(), start, frames, options).shape;
+  std::printf("move in the components' span: %.2f with the proportion prior, %.2f without; length error "
+              "%.1f mm at the start, %.1f with, %.1f without\n",
+              in_span(with), in_span(without), 1000 * error(start), 1000 * error(with), 1000 * error(without));
+  EXPECT_GT(in_span(with), 0.97);
+  EXPECT_LT(error(with), 0.9 * error(start));
+  EXPECT_LT(error(with), 1.02 * error(without));
 }
 
 }  // namespace
