@@ -78,12 +78,6 @@ TEST(BodyFitterTest, BodyJacobianMatchesFiniteDifferences) {
   EXPECT_LT(worst, 1e-5);
 }
 
-// A body with longer legs, a shorter trunk and shorter arms than the model's mean, seen by four
-// cameras in three poses of a walk: fitted from the mean, the lengths the silhouettes see move
-// towards the truth. They do not come all the way (measured 2026-12-15: mean error 19.4 mm at the
-// start, 14.3 mm fitted; the leg comes within 1 cm, the upper arm overshoots by 3 cm): the silhouette cost of the
-// true body, poses refitted, is still higher than the mean body's, so the terms themselves
-// carry a bias this test will show shrinking when it is found.
 // Three poses of a walk by a body of `truth`'s lengths, seen by a ring of four cameras: the
 // silhouettes (kept alive in `views`) and the frames the body fitter starts from (true poses).
 std::vector<BodyFitFrame> WalkFrames(const BodyShape& truth, const TrackerOptions& options,
@@ -108,6 +102,13 @@ std::vector<BodyFitFrame> WalkFrames(const BodyShape& truth, const TrackerOption
   return frames;
 }
 
+// A body with longer legs, a shorter trunk and shorter arms than the model's mean, seen by four
+// cameras in three poses of a walk: fitted from the mean, the lengths the silhouettes see move
+// towards the truth. They do not come all the way (measured 2026-12-15: mean error 19.4 mm at the
+// start, 14.3 mm fitted; 2026-12-21, 18.8 mm with the proportion prior and 14.1 without it; the
+// leg comes within 1 cm, the upper arm overshoots by 3 cm): the silhouette cost of the
+// true body, poses refitted, is still higher than the mean body's, so the terms themselves
+// carry a bias this test will show shrinking when it is found.
 TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
   const BodyModel& model = DefaultModel();
   const Rig& rig = DefaultRig();
