@@ -205,7 +205,7 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
   Eigen::MatrixXd group_components = Eigen::MatrixXd::Zero(num_groups, num_scores);
   for (int g = 0; g < num_groups; ++g) {
     for (int bone : groups[g]) {
-      group_components.row(g) += model.LengthComponents().row(bone) / static_cast<double>(groups[g].size());
+      group_components.row(g) += model.LengthComponents().row(bone).head(num_scores) / static_cast<double>(groups[g].size());
     }
   }
   const Eigen::VectorXd length_weights = prior_weights.head(num_groups);
