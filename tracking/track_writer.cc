@@ -252,7 +252,12 @@ SequenceTrackStats TrackWriter::Finish(Tracker& tracker, const TrackerOptions& o
         {"method", tracker.BodyFitted()
                        ? "bone lengths (left and right shared) and shape fitted jointly with the poses of " +
                              std::to_string(options.body_frames) + " frames of the first " +
-                             std::to_string(options.window_frames) + " tracked, after a uniform scale on the first"
+                             std::to_string(options.window_frames) + " tracked, after a uniform scale on the first" +
+                             (options.body_proportion_prior_weight > 0 && model_.LengthComponents().cols() > 0
+                                  ? ", the lengths held near that start along the model's " +
+                                        std::to_string(model_.LengthComponents().cols()) +
+                                        " length components (proportion prior)"
+                                  : ", each length held near that start")
                        : "uniform scale of the model's mean bone lengths, measured on the first frame found"}}},
       {"timings_ms_per_frame", {{"read", stats.read_ms}, {"solve", stats.solve_ms},
                                 {"silhouette_iou", stats.iou_ms}, {"write", stats.write_ms}}},
