@@ -56,6 +56,7 @@ CommandRunner DefineTrack(CLI::App* command) {
     std::string physics_config;
     bool physics_dynamics = false;
     std::string holdout;
+    bool preload = false;
     std::vector<std::string> devices;
     std::vector<std::string> videos;
     std::string calibration;
@@ -83,6 +84,9 @@ CommandRunner DefineTrack(CLI::App* command) {
                     "Also write each frame's joint torques and contact forces; implies --physics");
   command->add_option("--holdout", options->holdout,
                       "A camera left out of the fit; the model's agreement with its silhouettes is reported");
+  command->add_flag("--preload", options->preload,
+                    "Read every frame's masks before tracking, so that the tracking stage is timed alone (holds them all "
+                    "in memory)");
   command->add_option("--device", options->devices, "Live: a V4L2 device (repeat for each camera), e.g. /dev/video0");
   command->add_option("--video", options->videos,
                       "As live, from a recorded camera: a video file or image folder (repeat for each camera)");
@@ -129,8 +133,8 @@ CommandRunner DefineTrack(CLI::App* command) {
     const bool live = !options->devices.empty() || !options->videos.empty();
     if (live == !options->sequence.empty()) throw InputError("track: give a sequence folder SEQ, or --device/--video cameras");
     if (live && options->calibration.empty()) throw InputError("track: --device and --video need --calibration");
-    if (live && (!options->holdout.empty() || !options->masks.empty() || options->first != 0)) {
-      throw InputError("track: --holdout, --masks and --first are for a sequence folder");
+    if (live && (!options->holdout.empty() || !options->masks.empty() || options->first != 0 || options->preload)) {
+      throw InputError("track: --holdout, --masks, --first and --preload are for a sequence folder");
     }
     const BodyModel model = LoadModel(options->model);
     const fs::path config = options->config.empty() ? fs::path(ConfigDir()) / "tracker.json" : fs::path(options->config);
@@ -178,6 +182,7 @@ CommandRunner DefineTrack(CLI::App* command) {
       job.max_frames = options->frames;
       job.holdout_camera = options->holdout;
       job.physics = physics ? &*physics : nullptr;
+      job.preload = options->preload;
       stats = TrackSequence(job, model, rig, tracker_options);
     }
     std::printf("%s: %d frames tracked of %d (%d lost, %d without silhouette) in %.1f s\n", options->out.c_str(),

@@ -162,12 +162,21 @@ SequenceTrackStats TrackSequence(const TrackJob& job, const BodyModel& model, co
     loaded.milliseconds = MillisecondsSince(stage);
     return loaded;
   };
+  std::vector<LoadedFrame> preloaded;
+  if (job.preload) {
+    Progress reading("read", "frames", last - job.first_frame);
+    for (int frame = job.first_frame; frame < last; ++frame) {
+      preloaded.push_back(load(frame));
+      reading.Advance(1);
+    }
+    reading.Finish();
+  }
   std::future<LoadedFrame> next;
-  if (job.first_frame < last) next = std::async(std::launch::async, load, job.first_frame);
+  if (job.first_frame < last && !job.preload) next = std::async(std::launch::async, load, job.first_frame);
   for (int frame = job.first_frame; frame < last; ++frame) {
-    LoadedFrame current = next.get();
-    // The next frame's masks are read while this one is fitted (the fit runs on one core).
-    if (frame + 1 < last) next = std::async(std::launch::async, load, frame + 1);
+    LoadedFrame current = job.preload ? std::move(preloaded[frame - job.first_frame]) : next.get();
+    // The next frame's masks are read while this one is fitted.
+    if (frame + 1 < last && !job.preload) next = std::async(std::launch::async, load, frame + 1);
     std::vector<std::unique_ptr<SilhouetteView>>& loaded = current.views;
     const std::vector<std::pair<std::string, std::string>>& problems = current.problems;
     std::vector<SilhouetteView> views;

@@ -25,6 +25,9 @@ struct TrackJob {
   // is compared with them (fit.holdout_iou; summary "holdout"). Empty: every camera fits.
   std::string holdout_camera;
   const PhysicsOptions* physics = nullptr;  // the physics prior when set
+  // Every frame's masks read before the first is tracked, so that the tracking stage is timed
+  // alone (silhouettes given), not beside the reading; holds all the frames' views in memory.
+  bool preload = false;
 };
 
 // Tracks a sequence folder's masks (<masks_dir>/<camera>/<frame>.png, by default the

@@ -286,33 +286,42 @@ TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
 }
 
 // The first frame's search, the window's hypotheses, the body fit and the window's refits run
-// their independent fits on all threads; the track must not depend on how many: one thread and
-// two give the same poses, bit for bit, and the same window costs.
+// their independent fits on all threads, and so do the arm recheck's starts after the window;
+// the track must not depend on how many: one thread and two give the same poses, bit for bit,
+// and the same window costs. Nor on when the masks are read: beside the fit, or all before it
+// (`--preload`).
 TEST(TrackerTest, TracksTheSameOnOneThreadAndOnTwo) {
   const BodyModel& model = DefaultModel();
   const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_threads_test_" + std::to_string(::getpid()));
   fs::remove_all(folder);
-  RenderRingWalk(folder / "seq", 40, 3, 4, 1.08);
+  RenderRingWalk(folder / "seq", 40, 5, 4, 1.08);
   TrackerOptions options = FastTrackerOptions();
   options.window_frames = 3;
   options.body_frames = 2;
   options.body_rounds = 1;
-  for (int threads : {1, 2}) {
-    options.threads = threads;
+  // After the window: an arm check every frame, and a recheck whenever a frame costs more
+  // than the median of the frames before it.
+  options.arm_check_frames = 1;
+  options.recheck_cost_ratio = 1.0;
+  for (const std::string run : {"1", "2", "2_preloaded"}) {
+    options.threads = run == "1" ? 1 : 2;
     TrackJob job;
     job.sequence = folder / "seq";
-    job.out = folder / ("track" + std::to_string(threads));
-    EXPECT_EQ(TrackSequence(job, model, DefaultRig(), options).tracked, 3);
+    job.out = folder / ("track" + run);
+    job.preload = run == "2_preloaded";
+    EXPECT_EQ(TrackSequence(job, model, DefaultRig(), options).tracked, 5);
   }
-  const auto windows = [&folder](int threads) {
-    return ReadJsonFile(folder / ("track" + std::to_string(threads)) / "summary.json").at("windows");
+  const auto windows = [&folder](const std::string& run) {
+    return ReadJsonFile(folder / ("track" + run) / "summary.json").at("windows");
   };
-  EXPECT_EQ(windows(1), windows(2));
-  for (const char* file : {"000000.json", "000001.json", "000002.json"}) {
-    const nlohmann::json one = ReadJsonFile(folder / "track1" / "poses" / file);
-    const nlohmann::json two = ReadJsonFile(folder / "track2" / "poses" / file);
-    for (const char* key : {"joints", "root", "joint_rotations", "bone_lengths", "shape"}) {
-      EXPECT_EQ(one.at(key), two.at(key)) << file << ": " << key;
+  for (const std::string run : {"2", "2_preloaded"}) {
+    EXPECT_EQ(windows("1"), windows(run)) << run;
+    for (const char* file : {"000000.json", "000001.json", "000002.json", "000003.json", "000004.json"}) {
+      const nlohmann::json one = ReadJsonFile(folder / "track1" / "poses" / file);
+      const nlohmann::json other = ReadJsonFile(folder / ("track" + run) / "poses" / file);
+      for (const char* key : {"joints", "root", "joint_rotations", "bone_lengths", "shape"}) {
+        EXPECT_EQ(one.at(key), other.at(key)) << run << ": " << file << ": " << key;
+      }
     }
   }
   fs::remove_all(folder);
@@ -601,7 +610,10 @@ TEST(TrackerTest, FollowsARenderedWalkFromTheSilhouettesAlone) {
               evaluation.pa_mpjpe_mm, evaluation.bone_length_error_mm);
   EXPECT_LT(evaluation.mpjpe_mm, 45.0);
   EXPECT_LT(evaluation.bone_length_error_mm, 10.0);
-  EXPECT_TRUE(fs::exists(folder / "track" / "summary.json"));
+  // The summary says how the body was measured, the shipped model's length components included.
+  const std::string method = ReadJsonFile(folder / "track" / "summary.json").at("body_estimation").at("method");
+  ASSERT_GT(model.LengthComponents().cols(), 0);
+  EXPECT_NE(method.find("proportion prior"), std::string::npos) << method;
   fs::remove_all(folder);
 }
 
