@@ -86,7 +86,7 @@ CommandRunner DefineTrack(CLI::App* command) {
                       "A camera left out of the fit; the model's agreement with its silhouettes is reported");
   command->add_flag("--preload", options->preload,
                     "Read every frame's masks before tracking, so that the tracking stage is timed alone (holds them all "
-                    "in memory)");
+                    "in memory: about 10 MB a frame for 4 cameras at 540x960)");
   command->add_option("--device", options->devices, "Live: a V4L2 device (repeat for each camera), e.g. /dev/video0");
   command->add_option("--video", options->videos,
                       "As live, from a recorded camera: a video file or image folder (repeat for each camera)");

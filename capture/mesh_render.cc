@@ -23,12 +23,22 @@ void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions&
                 cv::Mat* depth_m, cv::Mat* mask) {
   const int width = camera.intrinsics.width_px;
   const int height = camera.intrinsics.height_px;
-  if (image->empty()) *image = cv::Mat(height, width, CV_8UC3, cv::Scalar(0, 0, 0));
-  if (depth_m->empty()) *depth_m = cv::Mat(height, width, CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
+  // Coverage only: no colour, no depth, no shading.
+  const bool mask_only = image == nullptr && depth_m == nullptr;
+  if ((image == nullptr) != (depth_m == nullptr) || (mask_only && mask == nullptr)) {
+    throw std::invalid_argument("RenderMesh: give the image and the depth, or neither and the mask");
+  }
+  if (!mask_only && image->empty()) *image = cv::Mat(height, width, CV_8UC3, cv::Scalar(0, 0, 0));
+  if (!mask_only && depth_m->empty()) {
+    *depth_m = cv::Mat(height, width, CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
+  }
   if (mask != nullptr && mask->empty()) *mask = cv::Mat(height, width, CV_8U, cv::Scalar(0));
-  if (image->size() != cv::Size(width, height) || image->type() != CV_8UC3 ||
-      depth_m->size() != cv::Size(width, height) || depth_m->type() != CV_32F) {
+  if (!mask_only && (image->size() != cv::Size(width, height) || image->type() != CV_8UC3 ||
+                     depth_m->size() != cv::Size(width, height) || depth_m->type() != CV_32F)) {
     throw std::invalid_argument("RenderMesh: image and depth must match the camera's size");
+  }
+  if (mask != nullptr && (mask->size() != cv::Size(width, height) || mask->type() != CV_8U)) {
+    throw std::invalid_argument("RenderMesh: the mask must match the camera's size");
   }
 
   // Every vertex once: camera-frame position and pixel.
@@ -50,19 +60,22 @@ void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions&
     const Eigen::Vector2d& pc = in_image[c];
     const double area = (pb - pa).x() * (pc - pa).y() - (pb - pa).y() * (pc - pa).x();
     if (std::abs(area) < 1e-12) return;
-    // Lambert shading by the face normal, light from the camera; both sides lit.
-    const Eigen::Vector3d normal = (in_camera[b] - in_camera[a]).cross(in_camera[c] - in_camera[a]).normalized();
-    const Eigen::Vector3d centre = (in_camera[a] + in_camera[b] + in_camera[c]).normalized();
-    const double shade = options.ambient + (1 - options.ambient) * std::abs(normal.dot(centre));
-    const cv::Vec3b color(cv::saturate_cast<uchar>(base[0] * shade), cv::saturate_cast<uchar>(base[1] * shade),
-                          cv::saturate_cast<uchar>(base[2] * shade));
+    cv::Vec3b color;
+    if (!mask_only) {
+      // Lambert shading by the face normal, light from the camera; both sides lit.
+      const Eigen::Vector3d normal = (in_camera[b] - in_camera[a]).cross(in_camera[c] - in_camera[a]).normalized();
+      const Eigen::Vector3d centre = (in_camera[a] + in_camera[b] + in_camera[c]).normalized();
+      const double shade = options.ambient + (1 - options.ambient) * std::abs(normal.dot(centre));
+      color = cv::Vec3b(cv::saturate_cast<uchar>(base[0] * shade), cv::saturate_cast<uchar>(base[1] * shade),
+                        cv::saturate_cast<uchar>(base[2] * shade));
+    }
     const int x_min = std::max(0, static_cast<int>(std::ceil(std::min({pa.x(), pb.x(), pc.x()}))));
     const int x_max = std::min(width - 1, static_cast<int>(std::floor(std::max({pa.x(), pb.x(), pc.x()}))));
     const int y_min = std::max(0, static_cast<int>(std::ceil(std::min({pa.y(), pb.y(), pc.y()}))));
     const int y_max = std::min(height - 1, static_cast<int>(std::floor(std::max({pa.y(), pb.y(), pc.y()}))));
     for (int y = y_min; y <= y_max; ++y) {
-      float* depth_row = depth_m->ptr<float>(y);
-      cv::Vec3b* image_row = image->ptr<cv::Vec3b>(y);
+      float* depth_row = mask_only ? nullptr : depth_m->ptr<float>(y);
+      cv::Vec3b* image_row = mask_only ? nullptr : image->ptr<cv::Vec3b>(y);
       uchar* mask_row = mask != nullptr ? mask->ptr<uchar>(y) : nullptr;
       for (int x = x_min; x <= x_max; ++x) {
         // Barycentric coordinates of the pixel centre.
@@ -70,6 +83,11 @@ void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions&
         const double w_b = ((pc.x() - x) * (pa.y() - y) - (pc.y() - y) * (pa.x() - x)) / area;
         const double w_c = 1 - w_a - w_b;
         if (w_a < 0 || w_b < 0 || w_c < 0) continue;
+        if (mask_only) {
+          // Covered by any triangle in front of the camera: what the depth test leaves set too.
+          mask_row[x] = 255;
+          continue;
+        }
         const float depth = static_cast<float>(w_a * in_camera[a].z() + w_b * in_camera[b].z() + w_c * in_camera[c].z());
         if (depth >= depth_row[x]) continue;
         depth_row[x] = depth;

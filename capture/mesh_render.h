@@ -27,7 +27,8 @@ struct MeshRenderOptions {
 // camera's size; drawn over what it holds), keeping `depth_m` (CV_32F, +inf where empty; may be
 // reused across meshes) and setting `mask` (CV_8U, 255 where covered) when not null. The light
 // comes from the camera. Vertices are projected with distortion; triangles are filled linearly
-// between their projected corners.
+// between their projected corners. With `image` and `depth_m` both null only `mask` is drawn
+// (coverage, the same pixels; no shading or depth test): the tracker's IoU check needs no more.
 void RenderMesh(const Mesh& mesh, const Camera& camera, const MeshRenderOptions& options, cv::Mat* image,
                 cv::Mat* depth_m, cv::Mat* mask);
 

@@ -26,7 +26,8 @@ struct TrackJob {
   std::string holdout_camera;
   const PhysicsOptions* physics = nullptr;  // the physics prior when set
   // Every frame's masks read before the first is tracked, so that the tracking stage is timed
-  // alone (silhouettes given), not beside the reading; holds all the frames' views in memory.
+  // alone (silhouettes given), not beside the reading; holds all the frames' views in memory
+  // (about 10 MB a frame for 4 cameras at 540x960).
   bool preload = false;
 };
 

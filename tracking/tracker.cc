@@ -115,8 +115,7 @@ std::vector<double> Tracker::SilhouetteIoU(const Eigen::VectorXd& parameters, co
   std::vector<double> iou(views.size());
   std::vector<cv::Mat> masks(views.size());
   ParallelFor(static_cast<int>(views.size()), options_.threads, [&](int v) {
-    cv::Mat image, depth;
-    RenderMesh(mesh, views[v]->GetCamera(), MeshRenderOptions{}, &image, &depth, &masks[v]);
+    RenderMesh(mesh, views[v]->GetCamera(), MeshRenderOptions{}, nullptr, nullptr, &masks[v]);
     iou[v] = MaskIoU(masks[v], views[v]->Mask());
   });
   if (model_masks != nullptr) model_masks->insert(model_masks->end(), masks.begin(), masks.end());

@@ -114,7 +114,16 @@ TEST(MeshRenderTest, MaskAgreesWithDirectProjectionOfTheMesh) {
     double lowest = 0;
     cv::minMaxLoc(depth, &lowest);
     EXPECT_GT(lowest, 2.0);
+    // The mask alone (no image, no depth): the same pixels.
+    cv::Mat alone;
+    RenderMesh(mesh, camera, MeshRenderOptions{}, nullptr, nullptr, &alone);
+    EXPECT_EQ(cv::countNonZero(alone != mask), 0) << camera.name;
   }
+  cv::Mat image, mask;
+  EXPECT_THROW(RenderMesh(mesh, rig.cameras[0], MeshRenderOptions{}, &image, nullptr, &mask), std::invalid_argument);
+  EXPECT_THROW(RenderMesh(mesh, rig.cameras[0], MeshRenderOptions{}, nullptr, nullptr, nullptr), std::invalid_argument);
+  cv::Mat small(4, 4, CV_8U, cv::Scalar(0));
+  EXPECT_THROW(RenderMesh(mesh, rig.cameras[0], MeshRenderOptions{}, nullptr, nullptr, &small), std::invalid_argument);
 }
 
 TEST(MaskNoiseTest, LevelZeroIsExactAndNoiseGrowsWithLevel) {
