@@ -300,9 +300,11 @@ TEST(TrackerTest, TracksTheSameOnOneThreadAndOnTwo) {
   options.body_frames = 2;
   options.body_rounds = 1;
   // After the window: an arm check every frame, and a recheck whenever a frame costs more
-  // than the median of the frames before it.
+  // than the median of the frames before it. Half the headings, to keep three runs short (the
+  // sanitizers run this test too).
   options.arm_check_frames = 1;
   options.recheck_cost_ratio = 1.0;
+  options.heading_candidates = 4;
   for (const std::string run : {"1", "2", "2_preloaded"}) {
     options.threads = run == "1" ? 1 : 2;
     TrackJob job;
