@@ -269,6 +269,11 @@ TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
   const RunResult no_calibration = RunMocap("track --video " + (dir / "a.avi").string() + " --out " + (dir / "t").string());
   EXPECT_EQ(no_calibration.exit_code, 2);
   EXPECT_THAT(no_calibration.output, HasSubstr("need --calibration"));
+  const RunResult live_preload = RunMocap("track --video " + (dir / "a.avi").string() + " --calibration " +
+                                          (dir / "seq" / "calibration.toml").string() + " --out " + (dir / "t").string() +
+                                          " --preload");
+  EXPECT_EQ(live_preload.exit_code, 2);
+  EXPECT_THAT(live_preload.output, HasSubstr("--preload are for a sequence folder"));
   const RunResult no_video = RunMocap("track --video " + (dir / "missing.avi").string() + " --calibration " +
                                       (dir / "seq" / "calibration.toml").string() + " --out " + (dir / "t").string());
   EXPECT_EQ(no_video.exit_code, 2);
