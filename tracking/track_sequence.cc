@@ -120,13 +120,6 @@ SequenceTrackStats TrackSequence(const TrackJob& job, const BodyModel& model, co
   TrackWriter writer(model, rig, setup);
   for (const nlohmann::json& problem : early_problems) writer.Problems().AddWhole(problem);
   std::map<int, std::shared_ptr<const SilhouetteView>> holdout_views;  // by frame, until the frame is final
-  Progress progress("track", "frames", last - job.first_frame);
-  const auto write = [&](const TrackedFrame& tracked) {
-    const auto held_out = holdout_views.find(tracked.frame);
-    writer.Write(tracked, tracker, held_out != holdout_views.end() ? held_out->second : nullptr);
-    if (held_out != holdout_views.end()) holdout_views.erase(held_out);
-    progress.Advance(1);
-  };
   // A frame's masks read and made into views (off the fitting thread); a problem per camera
   // (kind, detail) where its mask is missing or of the wrong size.
   struct LoadedFrame {
@@ -171,6 +164,14 @@ SequenceTrackStats TrackSequence(const TrackJob& job, const BodyModel& model, co
     }
     reading.Finish();
   }
+  // Started after any preloading: its rate is the tracking's.
+  Progress progress("track", "frames", last - job.first_frame);
+  const auto write = [&](const TrackedFrame& tracked) {
+    const auto held_out = holdout_views.find(tracked.frame);
+    writer.Write(tracked, tracker, held_out != holdout_views.end() ? held_out->second : nullptr);
+    if (held_out != holdout_views.end()) holdout_views.erase(held_out);
+    progress.Advance(1);
+  };
   std::future<LoadedFrame> next;
   if (job.first_frame < last && !job.preload) next = std::async(std::launch::async, load, job.first_frame);
   for (int frame = job.first_frame; frame < last; ++frame) {
