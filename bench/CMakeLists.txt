@@ -12,3 +12,7 @@ add_executable(tracker_bench tracker_bench.cc)
 target_link_libraries(tracker_bench PRIVATE mocap_tracking mocap_warnings benchmark::benchmark)
 target_compile_definitions(tracker_bench PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}"
   MOCAP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+# Not a Google Benchmark: an evaluation that prints figures (bench/fit_floor.cc says which).
+add_executable(fit_floor fit_floor.cc)
+target_link_libraries(fit_floor PRIVATE mocap_tracking mocap_warnings CLI11::CLI11)
+target_compile_definitions(fit_floor PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}" MOCAP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")

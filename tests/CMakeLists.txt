@@ -48,6 +48,7 @@ mocap_add_test(tracking tracker_test LIBS mocap_tracking)
 mocap_add_test(tracking track_bad_input_test LIBS mocap_tracking)
 mocap_add_test(tracking track_live_test LIBS mocap_tracking opencv_videoio)
 mocap_add_test(tracking body_fitter_test LIBS mocap_tracking)
+mocap_add_test(tracking joint_fit_test LIBS mocap_tracking)
 mocap_add_test(tracking inertia_test LIBS mocap_tracking)
 mocap_add_test(tracking inverse_dynamics_test LIBS mocap_tracking)
 mocap_add_test(tracking mjcf_export_test LIBS mocap_tracking mujoco::mujoco)
@@ -69,3 +70,9 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/limb_directions_test.py
                    ${PROJECT_SOURCE_DIR}/scripts/limb_directions.py)
 endif()
+
+# bench/fit_floor: runs on two frames and prints its table; a clip too short is refused by name.
+add_test(NAME bench/fit_floor_runs COMMAND fit_floor --frames 2)
+set_tests_properties(bench/fit_floor_runs PROPERTIES PASS_REGULAR_EXPRESSION "MPJPE +[0-9]+\\.[0-9] +[0-9]+\\.[0-9]")
+add_test(NAME bench/fit_floor_refuses_frames_beyond_the_clip COMMAND fit_floor --first 100000)
+set_tests_properties(bench/fit_floor_refuses_frames_beyond_the_clip PROPERTIES PASS_REGULAR_EXPRESSION "fit_floor: frames 100000 to .*: the clip has [0-9]+")

@@ -12,6 +12,7 @@ add_library(mocap_tracking
   export_trc.cc
   inertia.cc
   inverse_dynamics.cc
+  joint_fit.cc
   mjcf_export.cc
   overlay.cc
   physics_options.cc

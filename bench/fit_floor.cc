@@ -1,0 +1,178 @@
+// Where a clean silhouette fit's error comes from, joint by joint: a CMU clip on a body rendered
+// through the benchmark's six-camera ring (3.5 m, 540x960, exact masks at the tracker's working
+// scale), and for every sampled frame
+//   floor — the rig parameters closest to the true joints (tracking/joint_fit.h): what no fit
+//           with this rig and the true bone lengths can beat (hinges, limits, fixed fingers);
+//   fit   — the pose fit (tracking/pose_fitter.h) started from the floor (--start) with no temporal
+//           prior: where the silhouette cost's own minimum lies, with the lengths known and no
+//           tracking at all;
+// both against the true joints. A track's error beyond "fit" is the tracker's (search, body
+// estimate, prediction); "fit" beyond "floor" is the silhouette cost's; "floor" is the rig's.
+// The body is the default model's mean (as the benchmark's *_mean_* sequences) or a MakeHuman
+// subject (as its female and male ones); the fit always uses the default model, with the
+// subject's true bone lengths and the mean shape.
+//
+// Run: build/bench/fit_floor [--clip BVH] [--body makehuman --gender G --height H ...]
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "capture/camera_rig.h"
+#include "capture/mesh_render.h"
+#include "capture/sequence_render.h"
+#include "model/body_state.h"
+#include "model/makehuman.h"
+#include "model/makehuman_assets.h"
+#include "model/makehuman_subject.h"
+#include "model/model_io.h"
+#include "model/pose_io.h"
+#include "model/retarget.h"
+#include "model/rig.h"
+#include "tracking/joint_fit.h"
+#include "tracking/pose_fitter.h"
+#include "tracking/silhouette_view.h"
+#include "tracking/tracker_options.h"
+
+namespace mocap {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Options {
+  std::string clip = (fs::path(MOCAP_DATA_DIR) / "motion" / "cmu" / "12_03_walk.bvh").string();
+  std::string config = (fs::path(MOCAP_CONFIG_DIR) / "tracker.json").string();
+  std::string rig = (fs::path(MOCAP_CONFIG_DIR) / "rigs" / "cmu_mb.json").string();
+  std::string body = "model";
+  MakeHumanAttributes attributes;
+  int first = 10;
+  int frames = 9;
+  int stride = 5;
+  int iterations = 30;
+  std::string start = "floor";
+};
+
+// The exact masks of `mesh`, made at the ring's size and resized to the working size as
+// mocap track does with mask files.
+std::vector<SilhouetteView> Views(const Mesh& mesh, const Calibration& full, const Calibration& working, int contour_samples) {
+  std::vector<SilhouetteView> views;
+  views.reserve(full.cameras.size());
+  for (size_t c = 0; c < full.cameras.size(); ++c) {
+    cv::Mat mask;
+    RenderMesh(mesh, full.cameras[c], MeshRenderOptions{}, nullptr, nullptr, &mask);
+    const CameraIntrinsics& small = working.cameras[c].intrinsics;
+    if (mask.cols != small.width_px) cv::resize(mask, mask, cv::Size(small.width_px, small.height_px), 0, 0, cv::INTER_AREA);
+    views.emplace_back(working.cameras[c], mask, contour_samples);
+  }
+  return views;
+}
+
+int Run(const Options& options) {
+  const BodyModel model = ReadBodyModel(fs::path(MOCAP_DATA_DIR) / "models" / "default.mbm");
+  const TrackerOptions tracker = ReadTrackerOptions(options.config);
+  const Rig rig(model, ReadRigConfig(options.rig));
+  // The rendered body, its poses and true joints.
+  const BodyModel subject = options.body == "model" ? model : [&] {
+    const MakeHumanAssets assets = MakeHumanAssets::ReadPack(ShippedMakeHumanPack(MOCAP_DATA_DIR));
+    return MakeHumanSubjectModel(assets, assets.ShapedVertices(options.attributes), "MakeHuman subject");
+  }();
+  if (subject.NumBones() != model.NumBones()) throw std::runtime_error("the subject's skeleton is not the model's");
+  for (int b = 0; b < model.NumBones(); ++b) {
+    if (subject.Tree().Name(b) != model.Tree().Name(b)) throw std::runtime_error("the subject's bones are not in the model's order");
+  }
+  const BodyShape subject_shape = BodyShape::Mean(subject);
+  BodyShape shape = BodyShape::Mean(model);
+  shape.bone_lengths_m = subject_shape.bone_lengths_m;
+  const RetargetedClip clip = RetargetClipFile(options.clip, subject, subject_shape, 30);
+  // The sampled stretch in the middle of the ring, as mocap render puts what it renders.
+  const int last = options.first + (options.frames - 1) * options.stride;
+  if (options.first < 0 || last >= static_cast<int>(clip.poses.size())) {
+    throw std::runtime_error("frames " + std::to_string(options.first) + " to " + std::to_string(last) + ": the clip has " +
+                             std::to_string(clip.poses.size()));
+  }
+  std::vector<Pose> poses(clip.poses.begin() + options.first, clip.poses.begin() + last + 1);
+  CentreMotion(Eigen::Vector2d::Zero(), &poses);
+  RingRigOptions ring;
+  ring.num_cameras = 6;
+  ring.radius_m = 3.5;
+  const Calibration full = RingRig(ring);
+  const Calibration working = ScaleCalibration(full, tracker.working_scale);
+  const PoseFitter fitter(model, rig, shape, tracker);
+  BodyState<double> state(subject);
+  SetShape(subject, subject_shape, &state);
+
+  const int bones = model.NumBones();
+  Eigen::VectorXd floor_sum = Eigen::VectorXd::Zero(bones), fit_sum = Eigen::VectorXd::Zero(bones);
+  int count = 0;
+  std::printf("%s on %s, frames %d + %d x %d, %s\n", fs::path(options.clip).filename().c_str(), subject.Name().c_str(),
+              options.first, options.stride, options.frames, options.rig.c_str());
+  for (int k = 0; k < options.frames; ++k) {
+    const int frame = options.first + k * options.stride;
+    const Pose& pose = poses[k * options.stride];
+    SetPose(subject, pose, &state);
+    const std::vector<SilhouetteView> views = Views(Mesh{state.Positions(), subject.Data().faces}, full, working, tracker.contour_samples);
+    std::vector<const SilhouetteView*> pointers;
+    for (const SilhouetteView& view : views) pointers.push_back(&view);
+    const Eigen::Matrix3Xd truth = JointPositions(subject, subject_shape, pose);
+    const JointFitResult floor = FitRigToJoints(model, shape, rig, truth, rig.FromPose(pose));
+    const Eigen::VectorXd start = options.start == "floor" ? floor.parameters : rig.FromPose(pose);
+    const PoseFitResult fit = fitter.Fit(pointers, start, start, 0.0, options.iterations);
+    const Eigen::VectorXd fit_errors = (JointPositions(model, shape, rig.ToPose(fit.parameters)) - truth).colwise().norm();
+    const Eigen::VectorXd floor_errors = (floor.joints - truth).colwise().norm();
+    std::printf("frame %3d: floor %5.1f mm, fit %5.1f mm (cost %.0f → %.0f)\n", frame, 1000 * floor_errors.mean(), 1000 * fit_errors.mean(), fitter.Cost(pointers, floor.parameters), fitter.Cost(pointers, fit.parameters));
+    floor_sum += floor_errors;
+    fit_sum += fit_errors;
+    ++count;
+  }
+  std::printf("%-18s %8s %8s   (mm, mean over %d frames)\n", "joint", "floor", "fit", count);
+  double hands_floor = 0, hands_fit = 0;
+  for (int b = 0; b < bones; ++b) {
+    const std::string& name = model.Tree().Name(b);
+    std::printf("%-18s %8.1f %8.1f\n", name.c_str(), 1000 * floor_sum[b] / count, 1000 * fit_sum[b] / count);
+    // The hands and what hangs from them: the wrists (the Hand bones' heads) and the fingers.
+    if (name.find("Hand") != std::string::npos || name.find("Thumb") != std::string::npos ||
+        name.find("Finger") != std::string::npos) {
+      hands_floor += floor_sum[b];
+      hands_fit += fit_sum[b];
+    }
+  }
+  std::printf("%-18s %8.1f %8.1f\n", "MPJPE", 1000 * floor_sum.mean() / count, 1000 * fit_sum.mean() / count);
+  std::printf("%-18s %8.1f %8.1f   (the MPJPE's share from the wrists and fingers)\n", "  hands' share",
+              1000 * hands_floor / bones / count, 1000 * hands_fit / bones / count);
+  return 0;
+}
+
+}  // namespace
+}  // namespace mocap
+
+int main(int argc, char** argv) {
+  mocap::Options options;
+  options.attributes.african = options.attributes.asian = options.attributes.caucasian = 1.0 / 3.0;
+  CLI::App app{"Splits a clean silhouette fit's joint error into the rig's floor and the silhouette cost's share"};
+  app.add_option("--clip", options.clip, "CMU BVH clip (default: the shipped walk)");
+  app.add_option("--config", options.config, "Tracker settings (default: configs/tracker.json)");
+  app.add_option("--rig", options.rig, "Joint limits (default: configs/rigs/cmu_mb.json)");
+  app.add_option("--body", options.body, "model: the default model's mean body; makehuman: a MakeHuman subject")
+      ->check(CLI::IsMember({"model", "makehuman"}));
+  app.add_option("--gender", options.attributes.gender, "MakeHuman: 0 female, 1 male");
+  app.add_option("--height", options.attributes.height, "MakeHuman: height slider");
+  app.add_option("--weight", options.attributes.weight, "MakeHuman: weight slider");
+  app.add_option("--muscle", options.attributes.muscle, "MakeHuman: muscle slider");
+  app.add_option("--first", options.first, "First clip frame (30 fps)");
+  app.add_option("--frames", options.frames, "Frames sampled")->check(CLI::PositiveNumber);
+  app.add_option("--stride", options.stride, "Clip frames between samples")->check(CLI::PositiveNumber);
+  app.add_option("--start", options.start, "The fit's start: floor, or clamped (the true pose as Rig::FromPose clamps it)")
+      ->check(CLI::IsMember({"floor", "clamped"}));
+  app.add_option("--iterations", options.iterations, "Solver iterations of each fit")->check(CLI::PositiveNumber);
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (!options.attributes.Check()) throw std::runtime_error("invalid MakeHuman attributes (see above)");
+    return mocap::Run(options);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "fit_floor: %s\n", error.what());
+    return 1;
+  }
+}
