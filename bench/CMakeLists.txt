@@ -16,3 +16,11 @@ target_compile_definitions(tracker_bench PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DI
 add_executable(fit_floor fit_floor.cc)
 target_link_libraries(fit_floor PRIVATE mocap_tracking mocap_warnings CLI11::CLI11)
 target_compile_definitions(fit_floor PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}" MOCAP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+# Its tests, here since the program is built only with the benchmarks: it runs on two frames and
+# prints its table; frames beyond the clip are refused by name.
+if(MOCAP_BUILD_TESTS)
+add_test(NAME bench/fit_floor_runs COMMAND fit_floor --frames 2)
+set_tests_properties(bench/fit_floor_runs PROPERTIES PASS_REGULAR_EXPRESSION "MPJPE +[0-9]+\\.[0-9] +[0-9]+\\.[0-9]")
+add_test(NAME bench/fit_floor_refuses_frames_beyond_the_clip COMMAND fit_floor --first 100000)
+set_tests_properties(bench/fit_floor_refuses_frames_beyond_the_clip PROPERTIES PASS_REGULAR_EXPRESSION "fit_floor: frames 100000 to .*: the clip has [0-9]+")
+endif()

@@ -71,8 +71,3 @@ if(Python3_Interpreter_FOUND)
                    ${PROJECT_SOURCE_DIR}/scripts/limb_directions.py)
 endif()
 
-# bench/fit_floor: runs on two frames and prints its table; a clip too short is refused by name.
-add_test(NAME bench/fit_floor_runs COMMAND fit_floor --frames 2)
-set_tests_properties(bench/fit_floor_runs PROPERTIES PASS_REGULAR_EXPRESSION "MPJPE +[0-9]+\\.[0-9] +[0-9]+\\.[0-9]")
-add_test(NAME bench/fit_floor_refuses_frames_beyond_the_clip COMMAND fit_floor --first 100000)
-set_tests_properties(bench/fit_floor_refuses_frames_beyond_the_clip PROPERTIES PASS_REGULAR_EXPRESSION "fit_floor: frames 100000 to .*: the clip has [0-9]+")
