@@ -5,7 +5,8 @@
 //           with this rig and the true bone lengths can beat (hinges, limits, fixed fingers);
 //   fit   — the pose fit (tracking/pose_fitter.h) started from the floor (--start) with no temporal
 //           prior: where the silhouette cost's own minimum lies, with the lengths known and no
-//           tracking at all;
+//           tracking at all; with --fit-body the window's body fit (tracking/body_fitter.h) over
+//           the sampled frames instead, lengths and shape fitted with the poses;
 // both against the true joints. A track's error beyond "fit" is the tracker's (search, body
 // estimate, prediction); "fit" beyond "floor" is the silhouette cost's; "floor" is the rig's.
 // The body is the default model's mean (as the benchmark's *_mean_* sequences) or a MakeHuman
@@ -32,6 +33,7 @@
 #include "model/pose_io.h"
 #include "model/retarget.h"
 #include "model/rig.h"
+#include "tracking/body_fitter.h"
 #include "tracking/joint_fit.h"
 #include "tracking/pose_fitter.h"
 #include "tracking/silhouette_view.h"
@@ -53,6 +55,7 @@ struct Options {
   int stride = 5;
   int iterations = 30;
   std::string start = "floor";
+  bool fit_body = false;
 };
 
 // The exact masks of `mesh`, made at the ring's size and resized to the working size as
@@ -105,27 +108,48 @@ int Run(const Options& options) {
   SetShape(subject, subject_shape, &state);
 
   const int bones = model.NumBones();
-  Eigen::VectorXd floor_sum = Eigen::VectorXd::Zero(bones), fit_sum = Eigen::VectorXd::Zero(bones);
-  int count = 0;
-  std::printf("%s on %s, frames %d + %d x %d, %s\n", fs::path(options.clip).filename().c_str(), subject.Name().c_str(),
-              options.first, options.stride, options.frames, options.rig.c_str());
-  for (int k = 0; k < options.frames; ++k) {
-    const int frame = options.first + k * options.stride;
+  const int count = options.frames;
+  std::printf("%s on %s, frames %d + %d x %d, %s%s\n", fs::path(options.clip).filename().c_str(), subject.Name().c_str(),
+              options.first, options.stride, options.frames, options.rig.c_str(),
+              options.fit_body ? ", bone lengths and shape fitted over the frames" : "");
+  // Every frame's views, truth and floor first: the body fit takes the frames together.
+  std::vector<std::vector<SilhouetteView>> views(count);
+  std::vector<Eigen::Matrix3Xd> truths(count);
+  std::vector<JointFitResult> floors(count);
+  std::vector<BodyFitFrame> frames(count);
+  for (int k = 0; k < count; ++k) {
     const Pose& pose = poses[k * options.stride];
     SetPose(subject, pose, &state);
-    const std::vector<SilhouetteView> views = Views(Mesh{state.Positions(), subject.Data().faces}, full, working, tracker.contour_samples);
-    std::vector<const SilhouetteView*> pointers;
-    for (const SilhouetteView& view : views) pointers.push_back(&view);
-    const Eigen::Matrix3Xd truth = JointPositions(subject, subject_shape, pose);
-    const JointFitResult floor = FitRigToJoints(model, shape, rig, truth, rig.FromPose(pose));
-    const Eigen::VectorXd start = options.start == "floor" ? floor.parameters : rig.FromPose(pose);
-    const PoseFitResult fit = fitter.Fit(pointers, start, start, 0.0, options.iterations);
-    const Eigen::VectorXd fit_errors = (JointPositions(model, shape, rig.ToPose(fit.parameters)) - truth).colwise().norm();
-    const Eigen::VectorXd floor_errors = (floor.joints - truth).colwise().norm();
-    std::printf("frame %3d: floor %5.1f mm, fit %5.1f mm (cost %.0f → %.0f)\n", frame, 1000 * floor_errors.mean(), 1000 * fit_errors.mean(), fitter.Cost(pointers, floor.parameters), fitter.Cost(pointers, fit.parameters));
+    views[k] = Views(Mesh{state.Positions(), subject.Data().faces}, full, working, tracker.contour_samples);
+    for (const SilhouetteView& view : views[k]) frames[k].views.push_back(&view);
+    truths[k] = JointPositions(subject, subject_shape, pose);
+    floors[k] = FitRigToJoints(model, shape, rig, truths[k], rig.FromPose(pose));
+    frames[k].parameters = options.start == "floor" ? floors[k].parameters : rig.FromPose(pose);
+  }
+  // The fits: each frame alone with the true lengths, or all with the body fitted to them.
+  std::vector<Eigen::VectorXd> fitted(count);
+  BodyShape fitted_shape = shape;
+  if (options.fit_body) {
+    const BodyFitResult body = FitBody(model, rig, shape, frames, tracker);
+    fitted = body.parameters;
+    fitted_shape = body.shape;
+  } else {
+    for (int k = 0; k < count; ++k) {
+      fitted[k] = fitter.Fit(frames[k].views, frames[k].parameters, frames[k].parameters, 0.0, options.iterations).parameters;
+    }
+  }
+  Eigen::VectorXd floor_sum = Eigen::VectorXd::Zero(bones), fit_sum = Eigen::VectorXd::Zero(bones);
+  for (int k = 0; k < count; ++k) {
+    const Eigen::VectorXd fit_errors = (JointPositions(model, fitted_shape, rig.ToPose(fitted[k])) - truths[k]).colwise().norm();
+    const Eigen::VectorXd floor_errors = (floors[k].joints - truths[k]).colwise().norm();
+    std::printf("frame %3d: floor %5.1f mm, fit %5.1f mm\n", options.first + k * options.stride, 1000 * floor_errors.mean(),
+                1000 * fit_errors.mean());
     floor_sum += floor_errors;
     fit_sum += fit_errors;
-    ++count;
+  }
+  if (options.fit_body) {
+    std::printf("bone lengths fitted: mean error %.1f mm (started at the truth)\n",
+                1000 * (fitted_shape.bone_lengths_m - subject_shape.bone_lengths_m).cwiseAbs().mean());
   }
   std::printf("%-18s %8s %8s   (mm, mean over %d frames)\n", "joint", "floor", "fit", count);
   double hands_floor = 0, hands_fit = 0;
@@ -166,6 +190,9 @@ int main(int argc, char** argv) {
   app.add_option("--stride", options.stride, "Clip frames between samples")->check(CLI::PositiveNumber);
   app.add_option("--start", options.start, "The fit's start: floor, or clamped (the true pose as Rig::FromPose clamps it)")
       ->check(CLI::IsMember({"floor", "clamped"}));
+  app.add_flag("--fit-body", options.fit_body,
+               "Fit the bone lengths and shape over the frames with their poses (the tracker's window body fit, "
+               "tracking/body_fitter.h), started at the true lengths and the mean shape");
   app.add_option("--iterations", options.iterations, "Solver iterations of each fit")->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   try {
