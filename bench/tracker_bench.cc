@@ -1,8 +1,9 @@
 // Speed of one frame's pose fit, the tracker's inner loop: the shipped default body walking seen
 // by the Pose2Sim rig at the working size (544×960, 4 cameras), configs/tracker.json's settings.
 //   BM_PointsAndJacobian   — the sampled model points and their 3P x n Jacobian;
-//   BM_SilhouetteCost/F    — one evaluation of the silhouette block with its Jacobian, in the
-//                            rows form (F = 0) and the normal form (F = 1);
+//   BM_SilhouetteCost/F/T  — one evaluation of the silhouette block with its Jacobian, in the
+//                            rows form (F = 0) and the normal form (F = 1), on T threads (the
+//                            normal form splits its work over the shared worker pool);
 //   BM_PoseFit/T/L         — a whole frame's fit (every correspondence round) on T threads,
 //                            with Ceres' bounds line search on (L = 1) or off (the default),
 //                            from a pose a thirtieth of a second back (a tenth of the way to the
@@ -82,7 +83,7 @@ void BM_SilhouetteCost(benchmark::State& state) {
   const FitScene& scene = TheFitScene();
   const SilhouetteForm form = state.range(0) == 0 ? SilhouetteForm::kRows : SilhouetteForm::kNormal;
   TrackerOptions options = scene.options;
-  options.threads = 1;
+  options.threads = static_cast<int>(state.range(1));
   Eigen::Matrix3Xd normals;
   const Eigen::Matrix3Xd points = scene.fitter->ModelPoints(scene.start, &normals);
   const PoseFitter& fitter = *scene.fitter;
@@ -99,7 +100,7 @@ void BM_SilhouetteCost(benchmark::State& state) {
   }
   state.SetLabel(std::to_string(cost->num_residuals()) + " rows");
 }
-BENCHMARK(BM_SilhouetteCost)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SilhouetteCost)->Args({0, 1})->Args({1, 1})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_PoseFit(benchmark::State& state) {
   const FitScene& scene = TheFitScene();

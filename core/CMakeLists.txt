@@ -8,6 +8,7 @@ add_library(mocap_core
   kinematic_tree.cc
   log.cc
   progress.cc
+  worker_pool.cc
 )
 target_include_directories(mocap_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(mocap_core

@@ -5,14 +5,18 @@
 #include <atomic>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
+
+#include "core/worker_pool.h"
 
 namespace mocap {
 
 // Calls work(i) for every i in [0, count) on `threads` threads (0: one per core), handing out
 // indices one at a time. The first exception thrown by any call is rethrown here after all
-// threads have stopped; the remaining indices are then skipped.
+// threads have stopped; the remaining indices are then skipped. With more than one thread, every
+// thread (the caller too) counts as in parallel work (InParallelWork) until the calls return.
 template <typename Work>
 void ParallelFor(int count, int threads, Work work) {
   const int num_threads = std::max(1, std::min(count, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency())));
@@ -20,6 +24,8 @@ void ParallelFor(int count, int threads, Work work) {
   std::exception_ptr failure;
   std::mutex failure_mutex;
   auto run = [&]() {
+    std::optional<ParallelWorkScope> scope;
+    if (num_threads > 1) scope.emplace();
     for (int i = next++; i < count; i = next++) {
       try {
         work(i);

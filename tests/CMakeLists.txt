@@ -20,6 +20,7 @@ mocap_add_test(core calibration_test LIBS mocap_core)
 mocap_add_test(core kinematic_tree_test LIBS mocap_core)
 mocap_add_test(core config_test LIBS mocap_core nlohmann_json::nlohmann_json)
 mocap_add_test(core file_util_test LIBS mocap_core)
+mocap_add_test(core worker_pool_test LIBS mocap_core)
 
 mocap_add_test(model skinning_test LIBS mocap_model)
 mocap_add_test(model synthetic_body_test LIBS mocap_model)

@@ -9,6 +9,7 @@
 
 #include <ceres/ceres.h>
 
+#include "core/worker_pool.h"
 #include "model/skinning.h"
 #include "tracking/prior_residual.h"
 #include "tracking/silhouette_terms.h"
@@ -197,10 +198,21 @@ void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* p
   SkinningTransformsAt(parameters, transforms.data(), jacobian != nullptr ? &world_from_bone : nullptr,
                        jacobian != nullptr ? &rotations : nullptr);
   points->resize(3, num_points);
-  for (Eigen::Index i = 0; i < num_points; ++i) {
-    points->col(i) = SkinVertex(model_, point_vertices_[i], Eigen::Vector3d(point_templates_.col(i)), transforms.data());
+  // The points in two halves on the shared worker pool: each point's values and Jacobian rows
+  // are its own, so the result does not depend on the thread count.
+  constexpr int kPieces = 2;
+  const auto piece_points = [num_points](int piece) {
+    return std::make_pair(piece * num_points / kPieces, (piece + 1) * num_points / kPieces);
+  };
+  if (jacobian == nullptr) {
+    WorkerPool::Shared().Run(kPieces, options_.threads, [&](int piece) {
+      const auto [first, last] = piece_points(piece);
+      for (Eigen::Index i = first; i < last; ++i) {
+        points->col(i) = SkinVertex(model_, point_vertices_[i], Eigen::Vector3d(point_templates_.col(i)), transforms.data());
+      }
+    });
+    return;
   }
-  if (jacobian == nullptr) return;
   // A rotation parameter of joint j turns every bone below j about j's origin c_j with angular
   // velocity ω (world): d y = ω × (y − c_j) for a point y moved by such a bone. With the joint
   // frame G_j = rot(W_j) R_jᵀ (the parent's frame and the rest offset), ω = G_j J(θ_j) e for a
@@ -221,35 +233,40 @@ void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* p
       centre[r] = joint.translation;
     }
   }
-  jacobian->setZero(3 * num_points, n);
-  std::vector<Eigen::Vector3d> moved(model_.MaxWeightsPerVertex());
-  for (Eigen::Index i = 0; i < num_points; ++i) {
-    const int vertex = point_vertices_[i];
-    const int begin = data.weight_offsets[vertex], end = data.weight_offsets[vertex + 1];
-    const Eigen::Vector3d point = points->col(i);
-    bool have_moved = false;
-    auto rows = jacobian->middleRows<3>(3 * i);
-    rows.leftCols<3>().diagonal().setConstant(point_weights_[i]);  // the root translation
-    // Through every entry, the point turns as a whole: ω × (y − w c); through some, only the
-    // part those entries carry: ω × (Σ_k w_k y_k − w c).
-    for (int m = mover_offsets_[i]; m < mover_offsets_[i + 1]; ++m) {
-      const PointMover& mover = point_movers_[m];
-      Eigen::Vector3d carried = point;
-      if (!mover.whole) {
-        if (!have_moved) {
-          const Eigen::Vector4d homogeneous = point_templates_.col(i).homogeneous();
-          for (int w = begin; w < end; ++w) moved[w - begin] = transforms[data.weight_bones[w]] * homogeneous;
-          have_moved = true;
+  jacobian->resize(3 * num_points, n);
+  WorkerPool::Shared().Run(kPieces, options_.threads, [&](int piece) {
+    const auto [first, last] = piece_points(piece);
+    jacobian->middleRows(3 * first, 3 * (last - first)).setZero();
+    std::vector<Eigen::Vector3d> moved(model_.MaxWeightsPerVertex());
+    for (Eigen::Index i = first; i < last; ++i) {
+      points->col(i) = SkinVertex(model_, point_vertices_[i], Eigen::Vector3d(point_templates_.col(i)), transforms.data());
+      const int vertex = point_vertices_[i];
+      const int begin = data.weight_offsets[vertex], end = data.weight_offsets[vertex + 1];
+      const Eigen::Vector3d point = points->col(i);
+      bool have_moved = false;
+      auto rows = jacobian->middleRows<3>(3 * i);
+      rows.leftCols<3>().diagonal().setConstant(point_weights_[i]);  // the root translation
+      // Through every entry, the point turns as a whole: ω × (y − w c); through some, only the
+      // part those entries carry: ω × (Σ_k w_k y_k − w c).
+      for (int m = mover_offsets_[i]; m < mover_offsets_[i + 1]; ++m) {
+        const PointMover& mover = point_movers_[m];
+        Eigen::Vector3d carried = point;
+        if (!mover.whole) {
+          if (!have_moved) {
+            const Eigen::Vector4d homogeneous = point_templates_.col(i).homogeneous();
+            for (int w = begin; w < end; ++w) moved[w - begin] = transforms[data.weight_bones[w]] * homogeneous;
+            have_moved = true;
+          }
+          carried.setZero();
+          for (int w = begin; w < end; ++w) {
+            if ((mover.entries >> (w - begin)) & 1) carried += static_cast<double>(data.weight_values[w]) * moved[w - begin];
+          }
         }
-        carried.setZero();
-        for (int w = begin; w < end; ++w) {
-          if ((mover.entries >> (w - begin)) & 1) carried += static_cast<double>(data.weight_values[w]) * moved[w - begin];
-        }
+        const int r = mover.parameter;
+        rows.col(rotation_parameters_[r].parameter) = omega[r].cross(carried - mover.weight * centre[r]);
       }
-      const int r = mover.parameter;
-      rows.col(rotation_parameters_[r].parameter) = omega[r].cross(carried - mover.weight * centre[r]);
     }
-  }
+  });
 }
 
 Eigen::Matrix3Xd PoseFitter::ModelPoints(const Eigen::VectorXd& parameters, Eigen::Matrix3Xd* normals) const {

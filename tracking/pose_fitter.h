@@ -8,8 +8,9 @@
 //
 // Derivatives are analytic and shared: one pass per parameter vector differentiates every
 // bone's skinning transform (central differences of forward kinematics, 2 passes per
-// parameter over 31 bones) and chains them to every sampled point (3 x n per point); the
-// silhouette block then only chains each residual's pixel derivative.
+// parameter over 31 bones) and chains them to every sampled point (3 x n per point, the points
+// in two halves on the shared worker pool with options.threads); the silhouette block then only
+// chains each residual's pixel derivative.
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,7 @@
 #include "tracking/silhouette_terms.h"
 
+#include <array>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -9,6 +11,7 @@
 #include <ceres/jet.h>
 
 #include "core/camera.h"
+#include "core/worker_pool.h"
 
 namespace mocap {
 namespace {
@@ -79,6 +82,22 @@ template <int D>
 using PointRows = Eigen::Matrix<double, D, 3, Eigen::RowMajor>;
 
 class SilhouetteCost : public ceres::CostFunction {
+  // The evaluation's work comes in kPieces pieces, two passes of them (the views, then the
+  // points), run on the shared worker pool; each piece sums into its own totals, added in piece
+  // order, so that the result is the same on any number of threads.
+  static constexpr int kPieces = 2;
+  // Each piece's buffers, kept from evaluation to evaluation: memory freshly allocated on a worker
+  // thread each time came back through page faults, which made two threads slower than one.
+  struct Scratch {
+    std::vector<Eigen::Vector2d> pixels;
+    std::vector<char> visible, have;
+    std::vector<Eigen::Matrix<double, 2, 3>> d_pixel;
+    std::vector<Eigen::Matrix3d> informations;
+    std::vector<Eigen::Vector3d> gradients;
+    double squared_norm = 0;
+    Eigen::MatrixXd normal, run_normal;
+    Eigen::VectorXd gradient, run_gradient;
+  };
  public:
   SilhouetteCost(PointFunction function, std::vector<int> block_sizes, std::vector<const SilhouetteView*> views,
                  std::vector<std::vector<int>> matches, int num_points, const TrackerOptions& options,
@@ -94,7 +113,8 @@ class SilhouetteCost : public ceres::CostFunction {
         inside_loss_{Robust::kHuber, options.inside_loss_px * options.inside_weight},
         coverage_loss_{Robust::kCauchy, coverage_loss_px * options.coverage_weight},
         coverage_rows_(options.coverage_along_normal ? 1 : 2),
-        form_(form) {
+        form_(form),
+        threads_(options.threads) {
     for (int size : block_sizes_) {
       mutable_parameter_block_sizes()->push_back(size);
       n_ += size;
@@ -143,7 +163,7 @@ class SilhouetteCost : public ceres::CostFunction {
     double* jacobian = in_place ? jacobians[0] : (need ? scratch.data() : nullptr);
     for (size_t v = 0; v < views_.size(); ++v) {
       int row = row_offsets_[v];
-      ForEachResidual(v, points, need, [&](int i, auto residual, const auto& rows) {
+      ForEachResidual(v, points, need, &scratch_[0], [&](int i, auto residual, const auto& rows) {
         constexpr int D = decltype(residual)::RowsAtCompileTime;
         Eigen::Map<Eigen::Matrix<double, D, 1>>(residuals + row) = residual;
         if (need) {
@@ -158,72 +178,102 @@ class SilhouetteCost : public ceres::CostFunction {
   }
 
   // The same Gauss-Newton model in n + 1 rows (see SilhouetteForm::kNormal).
+
   void EvaluateNormal(const Eigen::Matrix3Xd& points, const Eigen::MatrixXd& point_jacobian, bool need, double* residuals,
                       double** jacobians) const {
-    // Per model point, Σ ãᵀã and Σ ãᵀr̃ over the residuals that depend on it, in every view.
-    std::vector<Eigen::Matrix3d> informations(need ? num_points_ : 0, Eigen::Matrix3d::Zero());
-    std::vector<Eigen::Vector3d> gradients(need ? num_points_ : 0, Eigen::Vector3d::Zero());
+    // Per model point, Σ ãᵀã and Σ ãᵀr̃ over the residuals that depend on it, in every view
+    // (a piece per share of the views).
+    const int num_views = static_cast<int>(views_.size());
+    WorkerPool::Shared().Run(kPieces, threads_, [&](int piece) {
+      Scratch& totals = scratch_[piece];
+      totals.informations.assign(need ? num_points_ : 0, Eigen::Matrix3d::Zero());
+      totals.gradients.assign(need ? num_points_ : 0, Eigen::Vector3d::Zero());
+      // Summed here and stored once: the pieces' totals share a cache line.
+      double squared_norm = 0;
+      for (int v = piece * num_views / kPieces; v < (piece + 1) * num_views / kPieces; ++v) {
+        ForEachResidual(v, points, need, &totals, [&](int i, auto residual, const auto& rows) {
+          squared_norm += residual.squaredNorm();
+          if (need) {
+            totals.informations[i].noalias() += rows.transpose() * rows;
+            totals.gradients[i].noalias() += rows.transpose() * residual;
+          }
+        });
+      }
+      totals.squared_norm = squared_norm;
+    });
     double squared_norm = 0;
-    for (size_t v = 0; v < views_.size(); ++v) {
-      ForEachResidual(static_cast<int>(v), points, need, [&](int i, auto residual, const auto& rows) {
-        squared_norm += residual.squaredNorm();
-        if (need) {
-          informations[i].noalias() += rows.transpose() * rows;
-          gradients[i].noalias() += rows.transpose() * residual;
-        }
-      });
-    }
+    for (const Scratch& totals : scratch_) squared_norm += totals.squared_norm;
     Eigen::Map<Eigen::VectorXd> out(residuals, n_ + 1);
     if (!need) {
       out.setZero();
       out[n_] = std::sqrt(squared_norm);
       return;
     }
+    std::vector<Eigen::Matrix3d>& informations = scratch_[0].informations;
+    std::vector<Eigen::Vector3d>& gradients = scratch_[0].gradients;
+    for (int piece = 1; piece < kPieces; ++piece) {
+      for (int i = 0; i < num_points_; ++i) {
+        informations[i] += scratch_[piece].informations[i];
+        gradients[i] += scratch_[piece].gradients[i];
+      }
+    }
     // JᵀJ = Σ_i J_iᵀ M_i J_i and Jᵀr̃ = Σ_i J_iᵀ g_i over the points with residuals that move
     // (M_i ≠ 0; a point deep inside every silhouette has none) and each point's non-zero columns
     // (the parameters that move it: a leg's point is not moved by an arm's joints). A run of points
     // with the same columns (a point function lists points moved by the same bones together) is
-    // summed in a dense m x m block, added into JᵀJ once.
-    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n_, n_);
-    Eigen::VectorXd gradient = Eigen::VectorXd::Zero(n_);
-    std::vector<int> columns(n_), run_columns;
-    Eigen::Matrix<double, Eigen::Dynamic, 3> moved(n_, 3);  // J_iᵀ over the non-zero columns
-    Eigen::Matrix<double, 3, Eigen::Dynamic> weighted(3, n_);
-    Eigen::MatrixXd run_normal = Eigen::MatrixXd::Zero(n_, n_);
-    Eigen::VectorXd run_gradient = Eigen::VectorXd::Zero(n_);
-    const auto add_run = [&]() {
-      const int m = static_cast<int>(run_columns.size());
-      for (int b = 0; b < m; ++b) {
-        gradient[run_columns[b]] += run_gradient[b];
-        for (int a = b; a < m; ++a) normal(run_columns[a], run_columns[b]) += run_normal(a, b);
-      }
-      run_normal.topLeftCorner(m, m).setZero();
-      run_gradient.head(m).setZero();
-    };
-    for (int i = 0; i < num_points_; ++i) {
-      const Eigen::Matrix3d& information = informations[i];
-      const Eigen::Vector3d& point_gradient = gradients[i];
-      if (information.isZero(0.0) && point_gradient.isZero(0.0)) continue;
-      const auto rows = point_jacobian.middleRows<3>(3 * i);
-      int m = 0;
-      for (int c = 0; c < n_; ++c) {
-        if (rows(0, c) != 0 || rows(1, c) != 0 || rows(2, c) != 0) {
-          columns[m] = c;
-          moved.row(m++) = rows.col(c).transpose();
+    // summed in a dense m x m block, added into JᵀJ once. A piece per share of the points.
+    WorkerPool::Shared().Run(kPieces, threads_, [&](int piece) {
+      Eigen::MatrixXd& normal = scratch_[piece].normal;
+      Eigen::VectorXd& gradient = scratch_[piece].gradient;
+      normal.setZero(n_, n_);
+      gradient.setZero(n_);
+      std::vector<int> columns(n_), run_columns;
+      Eigen::Matrix<double, Eigen::Dynamic, 3> moved(n_, 3);  // J_iᵀ over the non-zero columns
+      Eigen::Matrix<double, 3, Eigen::Dynamic> weighted(3, n_);
+      Eigen::MatrixXd& run_normal = scratch_[piece].run_normal;
+      Eigen::VectorXd& run_gradient = scratch_[piece].run_gradient;
+      run_normal.setZero(n_, n_);
+      run_gradient.setZero(n_);
+      const auto add_run = [&]() {
+        const int m = static_cast<int>(run_columns.size());
+        for (int b = 0; b < m; ++b) {
+          gradient[run_columns[b]] += run_gradient[b];
+          for (int a = b; a < m; ++a) normal(run_columns[a], run_columns[b]) += run_normal(a, b);
         }
+        run_normal.topLeftCorner(m, m).setZero();
+        run_gradient.head(m).setZero();
+      };
+      for (int i = piece * num_points_ / kPieces; i < (piece + 1) * num_points_ / kPieces; ++i) {
+        const Eigen::Matrix3d& information = informations[i];
+        const Eigen::Vector3d& point_gradient = gradients[i];
+        if (information.isZero(0.0) && point_gradient.isZero(0.0)) continue;
+        const auto rows = point_jacobian.middleRows<3>(3 * i);
+        int m = 0;
+        for (int c = 0; c < n_; ++c) {
+          if (rows(0, c) != 0 || rows(1, c) != 0 || rows(2, c) != 0) {
+            columns[m] = c;
+            moved.row(m++) = rows.col(c).transpose();
+          }
+        }
+        if (m != static_cast<int>(run_columns.size()) || !std::equal(run_columns.begin(), run_columns.end(), columns.begin())) {
+          add_run();
+          run_columns.assign(columns.begin(), columns.begin() + m);
+        }
+        weighted.leftCols(m).noalias() = information * moved.topRows(m).transpose();
+        const auto x = moved.col(0).head(m), y = moved.col(1).head(m), z = moved.col(2).head(m);
+        for (int b = 0; b < m; ++b) {
+          run_normal.col(b).head(m) += x * weighted(0, b) + y * weighted(1, b) + z * weighted(2, b);
+        }
+        run_gradient.head(m) += x * point_gradient.x() + y * point_gradient.y() + z * point_gradient.z();
       }
-      if (m != static_cast<int>(run_columns.size()) || !std::equal(run_columns.begin(), run_columns.end(), columns.begin())) {
-        add_run();
-        run_columns.assign(columns.begin(), columns.begin() + m);
-      }
-      weighted.leftCols(m).noalias() = information * moved.topRows(m).transpose();
-      const auto x = moved.col(0).head(m), y = moved.col(1).head(m), z = moved.col(2).head(m);
-      for (int b = 0; b < m; ++b) {
-        run_normal.col(b).head(m) += x * weighted(0, b) + y * weighted(1, b) + z * weighted(2, b);
-      }
-      run_gradient.head(m) += x * point_gradient.x() + y * point_gradient.y() + z * point_gradient.z();
+      add_run();
+    });
+    Eigen::MatrixXd& normal = scratch_[0].normal;
+    Eigen::VectorXd& gradient = scratch_[0].gradient;
+    for (int piece = 1; piece < kPieces; ++piece) {
+      normal += scratch_[piece].normal;
+      gradient += scratch_[piece].gradient;
     }
-    add_run();
     normal.triangularView<Eigen::StrictlyUpper>() = normal.transpose();
     // JᵀJ = Pᵀ L D Lᵀ P: the rows R = √D Lᵀ P and z = √D⁻¹ L⁻¹ P Jᵀr̃ give RᵀR = JᵀJ, Rᵀz = Jᵀr̃.
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
@@ -267,20 +317,24 @@ class SilhouetteCost : public ceres::CostFunction {
   // Calls emit(point, r̃, ã) for each residual of view v in row order: r̃ a D-vector, ã its
   // derivative with respect to the point (D x 3, zero unless `need`).
   template <typename Emit>
-  void ForEachResidual(int v, const Eigen::Matrix3Xd& points, bool need, Emit emit) const {
+  void ForEachResidual(int v, const Eigen::Matrix3Xd& points, bool need, Scratch* scratch, Emit emit) const {
     const SilhouetteView& view = *views_[v];
     const Camera& camera = view.GetCamera();
     const int num_points = static_cast<int>(points.cols());
-    std::vector<Eigen::Vector2d> pixels(num_points);
-    std::vector<char> visible(num_points);
+    std::vector<Eigen::Vector2d>& pixels = scratch->pixels;
+    std::vector<char>& visible = scratch->visible;
+    pixels.resize(num_points);
+    visible.resize(num_points);
     for (int i = 0; i < num_points; ++i) {
       visible[i] = ProjectWithJacobian(camera, rotations_[v], points.col(i), &pixels[i], nullptr);
       if (!visible[i]) pixels[i] = Eigen::Vector2d(-1e4, -1e4);
     }
     // d pixel / d point, computed only for the points whose residuals have a gradient (a point
     // deep inside the silhouette has none, unless a contour sample is matched to it).
-    std::vector<Eigen::Matrix<double, 2, 3>> d_pixel(need ? num_points : 0);
-    std::vector<char> have(need ? num_points : 0, 0);
+    std::vector<Eigen::Matrix<double, 2, 3>>& d_pixel = scratch->d_pixel;
+    std::vector<char>& have = scratch->have;
+    d_pixel.resize(need ? num_points : 0);
+    have.assign(need ? num_points : 0, 0);
     const auto d_pixel_of = [&](int i) -> const Eigen::Matrix<double, 2, 3>& {
       if (!have[i]) {
         Eigen::Vector2d pixel;
@@ -334,6 +388,8 @@ class SilhouetteCost : public ceres::CostFunction {
   Robust inside_loss_, coverage_loss_;
   int coverage_rows_;
   SilhouetteForm form_;
+  int threads_;
+  mutable std::array<Scratch, kPieces> scratch_;
   int num_rows_ = 0;
   std::vector<int> row_offsets_;
   std::vector<Eigen::Matrix3d> rotations_;

@@ -9,8 +9,11 @@
 //
 // All of a parameter block's silhouette residuals are one Ceres residual block, so the points
 // and their Jacobian (3 x n per point, shared by every view) are computed once per evaluation.
-// The views are evaluated one after another: an evaluation takes about 0.5 ms, and starting a
-// thread for each cost more than it saved (26 against 33 ms a frame on the real recording). By default the block hands Ceres its Gauss-Newton
+// An evaluation takes under a millisecond; its views and then its points are split in two
+// pieces run on the shared worker pool (core/worker_pool.h: threads kept, since starting a
+// thread for each evaluation cost more than it saved, 26 against 33 ms a frame on the real
+// recording), each piece summing into its own totals, added in piece order, so that the result
+// does not depend on options.threads. By default the block hands Ceres its Gauss-Newton
 // model in n + 1 rows instead of one row per residual (SilhouetteForm::kNormal). The robust losses are applied inside it by
 // reparametrising each residual r as r̃ = √ρ(|r|²) · r/|r| (Jacobian by the chain rule), which
 // keeps the cost ½Σρ and its gradient exact.
