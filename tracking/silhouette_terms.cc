@@ -399,9 +399,10 @@ class SilhouetteCost : public ceres::CostFunction {
 
 std::vector<std::vector<int>> Correspondences(const std::vector<const SilhouetteView*>& views,
                                               const Eigen::Matrix3Xd& points, const Eigen::Matrix3Xd& normals,
-                                              double outline_cosine) {
+                                              double outline_cosine, int threads) {
   std::vector<std::vector<int>> result(views.size());
-  for (size_t v = 0; v < views.size(); ++v) {
+  // A view at a time on the shared worker pool (each view's matches are its own).
+  WorkerPool::Shared().Run(static_cast<int>(views.size()), threads, [&](int v) {
     const Camera& camera = views[v]->GetCamera();
     std::vector<Eigen::Vector2d> projected;
     std::vector<int> index;
@@ -413,7 +414,7 @@ std::vector<std::vector<int>> Correspondences(const std::vector<const Silhouette
       projected.push_back(ProjectToImage(camera.intrinsics, in_camera));
       index.push_back(static_cast<int>(i));
     }
-    if (projected.empty()) continue;
+    if (projected.empty()) return;
     for (const Eigen::Vector2d& sample : views[v]->ContourSamples()) {
       double best = std::numeric_limits<double>::infinity();
       int best_index = 0;
@@ -423,7 +424,7 @@ std::vector<std::vector<int>> Correspondences(const std::vector<const Silhouette
       }
       result[v].push_back(best_index);
     }
-  }
+  });
   return result;
 }
 
@@ -432,7 +433,7 @@ ceres::CostFunction* MakeSilhouetteCost(PointFunction function, std::vector<int>
                                         const Eigen::Matrix3Xd& normals, const TrackerOptions& options,
                                         double coverage_loss_px, SilhouetteForm form) {
   return new SilhouetteCost(std::move(function), std::move(block_sizes), views,
-                            Correspondences(views, points, normals, options.coverage_outline_cosine),
+                            Correspondences(views, points, normals, options.coverage_outline_cosine, options.threads),
                             static_cast<int>(points.cols()), options, coverage_loss_px, form);
 }
 

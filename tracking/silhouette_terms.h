@@ -35,10 +35,11 @@ namespace mocap {
 using PointFunction = std::function<void(const double* parameters, Eigen::Matrix3Xd* points, Eigen::MatrixXd* jacobian)>;
 
 // For each contour sample of each view, the nearest projected point among those whose normal
-// makes |cos| ≤ outline_cosine with the viewing ray (1: every point).
+// makes |cos| ≤ outline_cosine with the viewing ray (1: every point); the views on up to
+// `threads` threads of the shared worker pool (0: all).
 std::vector<std::vector<int>> Correspondences(const std::vector<const SilhouetteView*>& views,
                                               const Eigen::Matrix3Xd& points, const Eigen::Matrix3Xd& normals,
-                                              double outline_cosine);
+                                              double outline_cosine, int threads = 1);
 
 // How the block presents its residuals to Ceres.
 //   kRows   — one row per residual (about 1,000 per view): the textbook form, whose Jacobian is
