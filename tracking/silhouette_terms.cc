@@ -87,7 +87,8 @@ class SilhouetteCost : public ceres::CostFunction {
   // order, so that the result is the same on any number of threads.
   static constexpr int kPieces = 2;
   // Each piece's buffers, kept from evaluation to evaluation: memory freshly allocated on a worker
-  // thread each time came back through page faults, which made two threads slower than one.
+  // thread each time came back through page faults, which made two threads slower than one. So
+  // one cost is evaluated by one caller at a time (the fits' Ceres solvers run on one thread).
   struct Scratch {
     std::vector<Eigen::Vector2d> pixels;
     std::vector<char> visible, have;
