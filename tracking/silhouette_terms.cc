@@ -179,7 +179,6 @@ class SilhouetteCost : public ceres::CostFunction {
   }
 
   // The same Gauss-Newton model in n + 1 rows (see SilhouetteForm::kNormal).
-
   void EvaluateNormal(const Eigen::Matrix3Xd& points, const Eigen::MatrixXd& point_jacobian, bool need, double* residuals,
                       double** jacobians) const {
     // Per model point, Σ ãᵀã and Σ ãᵀr̃ over the residuals that depend on it, in every view
