@@ -8,6 +8,7 @@
 #include <functional>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace mocap {
@@ -44,6 +45,12 @@ class WorkerPool {
   bool stop_ = false;
   std::vector<std::thread> workers_;
 };
+
+// The indices [first, last) of piece `piece` of `pieces` even shares of [0, count): fixed
+// pieces whose sums are added in order give the same result on any number of threads.
+inline std::pair<int, int> EvenShare(int count, int piece, int pieces) {
+  return {piece * count / pieces, (piece + 1) * count / pieces};
+}
 
 // True on a thread that runs a share of ParallelFor's or a WorkerPool's work (and on
 // ParallelFor's caller while it waits for its threads): work split further there would only

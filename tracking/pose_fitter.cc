@@ -201,9 +201,7 @@ void PoseFitter::PointsAndJacobian(const double* parameters, Eigen::Matrix3Xd* p
   // The points in two halves on the shared worker pool: each point's values and Jacobian rows
   // are its own, so the result does not depend on the thread count.
   constexpr int kPieces = 2;
-  const auto piece_points = [num_points](int piece) {
-    return std::make_pair(piece * num_points / kPieces, (piece + 1) * num_points / kPieces);
-  };
+  const auto piece_points = [num_points](int piece) { return EvenShare(static_cast<int>(num_points), piece, kPieces); };
   if (jacobian == nullptr) {
     WorkerPool::Shared().Run(kPieces, options_.threads, [&](int piece) {
       const auto [first, last] = piece_points(piece);

@@ -188,9 +188,11 @@ class SilhouetteCost : public ceres::CostFunction {
       Scratch& totals = scratch_[piece];
       totals.informations.assign(need ? num_points_ : 0, Eigen::Matrix3d::Zero());
       totals.gradients.assign(need ? num_points_ : 0, Eigen::Vector3d::Zero());
-      // Summed here and stored once: the pieces' totals share a cache line.
+      // Summed here and stored once: writing a shared array's neighbouring entries from two
+      // threads for every residual would pass their cache line back and forth.
       double squared_norm = 0;
-      for (int v = piece * num_views / kPieces; v < (piece + 1) * num_views / kPieces; ++v) {
+      const auto [first, last] = EvenShare(num_views, piece, kPieces);
+      for (int v = first; v < last; ++v) {
         ForEachResidual(v, points, need, &totals, [&](int i, auto residual, const auto& rows) {
           squared_norm += residual.squaredNorm();
           if (need) {
@@ -243,7 +245,8 @@ class SilhouetteCost : public ceres::CostFunction {
         run_normal.topLeftCorner(m, m).setZero();
         run_gradient.head(m).setZero();
       };
-      for (int i = piece * num_points_ / kPieces; i < (piece + 1) * num_points_ / kPieces; ++i) {
+      const auto [first, last] = EvenShare(num_points_, piece, kPieces);
+      for (int i = first; i < last; ++i) {
         const Eigen::Matrix3d& information = informations[i];
         const Eigen::Vector3d& point_gradient = gradients[i];
         if (information.isZero(0.0) && point_gradient.isZero(0.0)) continue;
