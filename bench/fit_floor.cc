@@ -103,7 +103,6 @@ int Run(const Options& options) {
   ring.radius_m = 3.5;
   const Calibration full = RingRig(ring);
   const Calibration working = ScaleCalibration(full, tracker.working_scale);
-  const PoseFitter fitter(model, rig, shape, tracker);
   BodyState<double> state(subject);
   SetShape(subject, subject_shape, &state);
 
@@ -123,8 +122,9 @@ int Run(const Options& options) {
     views[k] = Views(Mesh{state.Positions(), subject.Data().faces}, full, working, tracker.contour_samples);
     for (const SilhouetteView& view : views[k]) frames[k].views.push_back(&view);
     truths[k] = JointPositions(subject, subject_shape, pose);
-    floors[k] = FitRigToJoints(model, shape, rig, truths[k], rig.FromPose(pose));
-    frames[k].parameters = options.start == "floor" ? floors[k].parameters : rig.FromPose(pose);
+    const Eigen::VectorXd clamped = rig.FromPose(pose);
+    floors[k] = FitRigToJoints(model, shape, rig, truths[k], clamped);
+    frames[k].parameters = options.start == "floor" ? floors[k].parameters : clamped;
   }
   // The fits: each frame alone with the true lengths, or all with the body fitted to them.
   std::vector<Eigen::VectorXd> fitted(count);
@@ -134,6 +134,7 @@ int Run(const Options& options) {
     fitted = body.parameters;
     fitted_shape = body.shape;
   } else {
+    const PoseFitter fitter(model, rig, shape, tracker);
     for (int k = 0; k < count; ++k) {
       fitted[k] = fitter.Fit(frames[k].views, frames[k].parameters, frames[k].parameters, 0.0, options.iterations).parameters;
     }

@@ -71,4 +71,3 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/limb_directions_test.py
                    ${PROJECT_SOURCE_DIR}/scripts/limb_directions.py)
 endif()
-

@@ -21,10 +21,8 @@ TEST(WorkerPoolTest, RunsEveryIndexOnceOnTheCallerAndTheWorkers) {
   EXPECT_EQ(pool.NumWorkers(), 1);
   for (int round = 0; round < 200; ++round) {
     std::vector<std::atomic<int>> calls(7);
-    std::vector<std::thread::id> on(7);
     pool.Run(7, 2, [&](int i) {
       ++calls[i];
-      on[i] = std::this_thread::get_id();
       // Long enough for the worker to wake and take a share.
       volatile double sink = 0;
       for (int k = 0; k < 20000; ++k) sink = sink + k;
