@@ -306,6 +306,7 @@ PoseFitResult PoseFitter::Fit(const std::vector<const SilhouetteView*>& views, c
   rig_.Bounds(&lower, &upper);
   PoseFitResult result;
   result.parameters = start.cwiseMax(lower).cwiseMin(upper);
+  double trust_region_radius = options_.trust_region_radius;
   for (int round = 0; round < options_.correspondence_rounds; ++round) {
     // Coarse to fine: the first half of the rounds with the wide coverage loss, which still pulls
     // limbs far from their silhouette, the rest with the narrow one, which ignores outliers.
@@ -321,12 +322,15 @@ PoseFitResult PoseFitter::Fit(const std::vector<const SilhouetteView*>& views, c
     solver.num_threads = 1;
     solver.logging_type = ceres::SILENT;
     solver.function_tolerance = 1e-5;
+    solver.initial_trust_region_radius = trust_region_radius;
     if (!options_.bounds_line_search) solver.max_num_line_search_step_size_iterations = 0;
     ceres::Solver::Summary summary;
     ceres::Solve(solver, problem.get(), &summary);
     result.cost = summary.final_cost;
     result.iterations += static_cast<int>(summary.iterations.size()) - 1;
+    for (size_t i = 1; i < summary.iterations.size(); ++i) result.rejected_steps += !summary.iterations[i].step_is_successful;
     result.converged = summary.termination_type == ceres::CONVERGENCE;
+    if (!summary.iterations.empty()) trust_region_radius = summary.iterations.back().trust_region_radius;
   }
   return result;
 }

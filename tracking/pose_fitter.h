@@ -45,6 +45,7 @@ struct PoseFitResult {
   Eigen::VectorXd parameters;
   double cost = 0;      // final Ceres cost (½ Σ r²)
   int iterations = 0;   // over all solves
+  int rejected_steps = 0;  // of those, the steps the trust region turned down
   bool converged = false;
 };
 

@@ -26,6 +26,7 @@ bool TrackerOptions::Check() const {
   require(bend_prior_weight >= 0, "bend_prior_weight must not be negative");
   require(velocity_damping >= 0 && velocity_damping <= 1, "velocity_damping must be in [0, 1]");
   require(max_iterations >= 1 && correspondence_rounds >= 1, "iterations and rounds must be at least 1");
+  require(trust_region_radius > 0, "trust_region_radius must be positive");
   require(heading_candidates >= 1 && init_iterations >= 1, "heading_candidates and init_iterations must be at least 1");
   require(init_stride_rad >= 0 && init_stride_rad < 1.5, "init_stride_rad must be in [0, 1.5)");
   require(init_contenders >= 1, "init_contenders must be at least 1");
@@ -69,6 +70,7 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   reader.Read("max_iterations", &options.max_iterations);
   reader.Read("correspondence_rounds", &options.correspondence_rounds);
   reader.Read("bounds_line_search", &options.bounds_line_search);
+  reader.Read("trust_region_radius", &options.trust_region_radius);
   reader.Read("heading_candidates", &options.heading_candidates);
   reader.Read("init_iterations", &options.init_iterations);
   reader.Read("init_stride_rad", &options.init_stride_rad);

@@ -52,6 +52,10 @@ struct TrackerOptions {
   // made a frame's fit 3–5 times slower (bench/tracker_bench). Off, a step that leaves the limits
   // is projected onto them and judged by the trust region alone.
   bool bounds_line_search = false;
+  // Levenberg–Marquardt's trust region radius at a fit's first solve; each later solve of the fit
+  // starts where the one before it ended. Ceres' own start (1e4, a Gauss–Newton step) overshoots
+  // on these costs: it had the first 3–4 steps of every solve rejected.
+  double trust_region_radius = 30.0;
   // Initialisation: headings tried about the world's up axis, and iterations per heading.
   int heading_candidates = 8;
   int init_iterations = 30;

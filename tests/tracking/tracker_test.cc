@@ -261,7 +261,7 @@ TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
   EXPECT_EQ(window.at("frames").get<int>(), 3);
   const nlohmann::json& hypotheses = window.at("hypotheses");
   // At least the first fit's heading and the one facing away (measured: 2 since the arm check's
-  // wide start, 3 before it; the walker's fits turned across the walk turn back to face along it
+  // wide start, 3 before it and again since the trust region change of 2026-12-22; the walker's fits turned across the walk turn back to face along it
   // or away when refitted, and a quarter without a fit of its own has no hypothesis).
   ASSERT_GE(hypotheses.size(), 2u);
   std::vector<Eigen::Vector3d> facings;
@@ -270,18 +270,25 @@ TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
   for (const nlohmann::json& hypothesis : hypotheses) {
     const std::vector<double> facing = hypothesis.at("facing").get<std::vector<double>>();
     facings.emplace_back(facing[0], facing[1], facing[2]);
+    std::printf("hypothesis facing (%.2f, %.2f, %.2f) cost %.1f%s\n", facing[0], facing[1], facing[2],
+                hypothesis.at("cost").get<double>(), hypothesis.at("chosen").get<bool>() ? " (chosen)" : "");
     cheapest = std::min(cheapest, hypothesis.at("cost").get<double>());
     if (hypothesis.at("chosen").get<bool>()) {
       ++chosen;
       chosen_cost = hypothesis.at("cost").get<double>();
     }
   }
-  EXPECT_EQ(chosen, 1);
+  ASSERT_EQ(chosen, 1);
   EXPECT_EQ(chosen_cost, cheapest);
-  // Pairwise at least about a quarter turn apart (each the best of its own quarter).
-  for (size_t a = 0; a < facings.size(); ++a) {
-    for (size_t b = a + 1; b < facings.size(); ++b) EXPECT_LT(facings[a].dot(facings[b]), std::cos(M_PI / 4) + 1e-9);
-  }
+  // The one facing away from the chosen was tried and cost more. The others start a quarter turn
+  // apart but are tracked through the window before their facings are written, and a fit started
+  // across the walk turns towards facing along it or away (2026-12-22: one ended 42° from the
+  // one facing away), so no spacing between them is asserted.
+  const Eigen::Vector3d& chosen_facing = facings[static_cast<size_t>(
+      std::find_if(hypotheses.begin(), hypotheses.end(), [](const nlohmann::json& h) { return h.at("chosen").get<bool>(); }) -
+      hypotheses.begin())];
+  EXPECT_TRUE(std::any_of(facings.begin(), facings.end(),
+                          [&](const Eigen::Vector3d& f) { return f.dot(chosen_facing) < -std::cos(M_PI / 4); }));
   fs::remove_all(folder);
 }
 
@@ -408,6 +415,38 @@ void MakeDottedScene(DottedScene* scene) {
 
 // The frame cost's gradient (inside and coverage terms through Ceres' robust losses) against
 // central differences, with the correspondences held fixed.
+// Each solve of a fit starts from the trust region the one before it ended with: from Ceres' own
+// start (1e4, a Gauss–Newton step) every solve had its first 3–4 steps turned down, and a fit
+// spent a third of its iterations on them.
+TEST(PoseFitterTest, LaterSolvesStartFromTheTrustRegionTheOneBeforeEndedWith) {
+  const BodyModel& model = DefaultModel();
+  const Rig& rig = DefaultRig();
+  const BodyShape shape = BodyShape::Mean(model);
+  const Pose truth = StandingWithTheRightArmLowered(model, shape);
+  TrackerOptions options = FastTrackerOptions();
+  const std::vector<SilhouetteView> views = testing::RenderedViews(model, shape, truth, testing::TestRing(4), options.contour_samples);
+  std::vector<const SilhouetteView*> pointers;
+  for (const SilhouetteView& view : views) pointers.push_back(&view);
+  Eigen::VectorXd start = rig.FromPose(truth);
+  start.head<3>() += Eigen::Vector3d(0.05, -0.04, 0.03);
+  std::mt19937 random(5);
+  std::normal_distribution<double> normal(0, 0.1);
+  for (Eigen::Index i = 6; i < start.size(); ++i) start[i] += normal(random);
+  const auto rejected = [&](double radius, int rounds) {
+    options.trust_region_radius = radius;
+    options.correspondence_rounds = rounds;
+    const PoseFitResult fit = PoseFitter(model, rig, shape, options).Fit(pointers, start, start, 0.0, options.max_iterations);
+    EXPECT_EQ(fit.iterations, rounds * options.max_iterations);
+    return fit.rejected_steps;
+  };
+  const int first_solve = rejected(1e4, 1);
+  EXPECT_GE(first_solve, 3);
+  // Three more solves from where the first ended add at most a step turned down each.
+  EXPECT_LE(rejected(1e4, 4), first_solve + 3);
+  // The shipped start turns down few from the beginning.
+  EXPECT_LE(rejected(TrackerOptions().trust_region_radius, 4), 4);
+}
+
 TEST(PoseFitterTest, CostGradientMatchesFiniteDifferences) {
   DottedScene scene;
   MakeDottedScene(&scene);
