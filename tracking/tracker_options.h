@@ -44,8 +44,9 @@ struct TrackerOptions {
   // in front of the chest, inside the torso's silhouette.
   double bend_prior_weight = 12.0;
   // Levenberg–Marquardt iterations per solve and solves per frame (the coverage term's
-  // correspondences are refreshed between solves).
-  int max_iterations = 10;
+  // correspondences are refreshed between solves). 6 a solve since the trust region carries
+  // over between solves (below): as accurate on the benchmark as 10, and a fifth faster.
+  int max_iterations = 6;
   int correspondence_rounds = 4;
   // Ceres' projected line search after each step of a problem with bounds (the joint limits):
   // it costs a cost and gradient evaluation per trial and ran 2–5 of them every iteration, which

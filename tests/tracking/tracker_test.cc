@@ -415,27 +415,39 @@ void MakeDottedScene(DottedScene* scene) {
 
 // The frame cost's gradient (inside and coverage terms through Ceres' robust losses) against
 // central differences, with the correspondences held fixed.
+// The mean body standing with its right arm lowered, seen by a four-camera ring, and a start
+// off from it by a few centimetres and about 0.1 rad on every joint.
+struct PerturbedStanding {
+  PerturbedStanding()
+      : shape(BodyShape::Mean(DefaultModel())),
+        truth(StandingWithTheRightArmLowered(DefaultModel(), shape)),
+        views(testing::RenderedViews(DefaultModel(), shape, truth, testing::TestRing(4), FastTrackerOptions().contour_samples)),
+        start(DefaultRig().FromPose(truth)) {
+    for (const SilhouetteView& view : views) pointers.push_back(&view);
+    start.head<3>() += Eigen::Vector3d(0.05, -0.04, 0.03);
+    std::mt19937 random(5);
+    std::normal_distribution<double> normal(0, 0.1);
+    for (Eigen::Index i = 6; i < start.size(); ++i) start[i] += normal(random);
+  }
+  const BodyShape shape;
+  const Pose truth;
+  const std::vector<SilhouetteView> views;
+  std::vector<const SilhouetteView*> pointers;
+  Eigen::VectorXd start;
+};
+
 // Each solve of a fit starts from the trust region the one before it ended with: from Ceres' own
 // start (1e4, a Gauss–Newton step) every solve had its first 3–4 steps turned down, and a fit
 // spent a third of its iterations on them.
 TEST(PoseFitterTest, LaterSolvesStartFromTheTrustRegionTheOneBeforeEndedWith) {
-  const BodyModel& model = DefaultModel();
-  const Rig& rig = DefaultRig();
-  const BodyShape shape = BodyShape::Mean(model);
-  const Pose truth = StandingWithTheRightArmLowered(model, shape);
+  const PerturbedStanding scene;
   TrackerOptions options = FastTrackerOptions();
-  const std::vector<SilhouetteView> views = testing::RenderedViews(model, shape, truth, testing::TestRing(4), options.contour_samples);
-  std::vector<const SilhouetteView*> pointers;
-  for (const SilhouetteView& view : views) pointers.push_back(&view);
-  Eigen::VectorXd start = rig.FromPose(truth);
-  start.head<3>() += Eigen::Vector3d(0.05, -0.04, 0.03);
-  std::mt19937 random(5);
-  std::normal_distribution<double> normal(0, 0.1);
-  for (Eigen::Index i = 6; i < start.size(); ++i) start[i] += normal(random);
+  options.max_iterations = 10;
   const auto rejected = [&](double radius, int rounds) {
     options.trust_region_radius = radius;
     options.correspondence_rounds = rounds;
-    const PoseFitResult fit = PoseFitter(model, rig, shape, options).Fit(pointers, start, start, 0.0, options.max_iterations);
+    const PoseFitResult fit = PoseFitter(DefaultModel(), DefaultRig(), scene.shape, options)
+                                  .Fit(scene.pointers, scene.start, scene.start, 0.0, options.max_iterations);
     EXPECT_EQ(fit.iterations, rounds * options.max_iterations);
     return fit.rejected_steps;
   };
