@@ -106,10 +106,10 @@ std::vector<BodyFitFrame> WalkFrames(const BodyShape& truth, const TrackerOption
 // cameras in three poses of a walk: fitted from the mean with the plain length prior, the lengths
 // the silhouettes see move towards the truth. They do not come all the way (measured 2026-12-15:
 // mean error 19.4 mm at the start, 14.3 mm fitted; 2026-12-22, with each solve starting from the
-// trust region the one before ended with, 15.0): the silhouette cost of the true body, poses
+// trust region the one before ended with, 15.3): the silhouette cost of the true body, poses
 // refitted, is still higher than the mean body's, so the terms themselves carry a bias this test
 // will show shrinking when it is found. The shipped proportion prior holds such a body near the
-// proportions people have: it lengthens the trunk and arms with the legs (mean error 20.6 mm
+// proportions people have: it lengthens the trunk and arms with the legs (mean error 19.6 mm
 // on 2026-12-22, 18.8 before the trust region change), and only the leg, which the silhouettes of a
 // walk show best, is asserted for it.
 TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
@@ -144,7 +144,7 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
   EXPECT_LT(error(plain), 0.85 * error(start));
   // The leg comes within 25 mm with the shipped prior (it started 64 mm short; measured 18 mm with
   // the shipped length prior, 100 per relative change, and 10 mm with 30, which the benchmark's
-  // MakeHuman subjects measured worse: README, "Bone lengths' prior"; 16 mm on 2026-12-22).
+  // MakeHuman subjects measured worse: README, "Bone lengths' prior"; 19 mm on 2026-12-22).
   const auto leg = [](const BodyShape& shape) {
     return shape.bone_lengths_m[Bone("LeftUpLeg")] + shape.bone_lengths_m[Bone("LeftLeg")];
   };
