@@ -45,7 +45,8 @@ struct TrackerOptions {
   double bend_prior_weight = 12.0;
   // Levenberg–Marquardt iterations per solve and solves per frame (the coverage term's
   // correspondences are refreshed between solves). 6 a solve since the trust region carries
-  // over between solves (below): as accurate on the benchmark as 10, and a fifth faster.
+  // over between solves (below): as accurate on the benchmark as 10, and a frame with no arm
+  // check or recheck a fifth faster (README, "The trust region").
   int max_iterations = 6;
   int correspondence_rounds = 4;
   // Ceres' projected line search after each step of a problem with bounds (the joint limits):

@@ -261,12 +261,14 @@ TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
   EXPECT_EQ(window.at("frames").get<int>(), 3);
   const nlohmann::json& hypotheses = window.at("hypotheses");
   // At least the first fit's heading and the one facing away (measured: 2 since the arm check's
-  // wide start, 3 before it and again since the trust region change of 2026-12-22; the walker's fits turned across the walk turn back to face along it
-  // or away when refitted, and a quarter without a fit of its own has no hypothesis).
+  // wide start, 3 before it and again since the trust region change of 2026-12-22; the walker's
+  // fits turned across the walk turn back to face along it or away when refitted, and a quarter
+  // without a fit of its own has no hypothesis).
   ASSERT_GE(hypotheses.size(), 2u);
   std::vector<Eigen::Vector3d> facings;
   double cheapest = std::numeric_limits<double>::infinity(), chosen_cost = -1;
   int chosen = 0;
+  Eigen::Vector3d chosen_facing = Eigen::Vector3d::Zero();
   for (const nlohmann::json& hypothesis : hypotheses) {
     const std::vector<double> facing = hypothesis.at("facing").get<std::vector<double>>();
     facings.emplace_back(facing[0], facing[1], facing[2]);
@@ -276,6 +278,7 @@ TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
     if (hypothesis.at("chosen").get<bool>()) {
       ++chosen;
       chosen_cost = hypothesis.at("cost").get<double>();
+      chosen_facing = facings.back();
     }
   }
   ASSERT_EQ(chosen, 1);
@@ -284,9 +287,6 @@ TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
   // apart but are tracked through the window before their facings are written, and a fit started
   // across the walk turns towards facing along it or away (2026-12-22: one ended 42° from the
   // one facing away), so no spacing between them is asserted.
-  const Eigen::Vector3d& chosen_facing = facings[static_cast<size_t>(
-      std::find_if(hypotheses.begin(), hypotheses.end(), [](const nlohmann::json& h) { return h.at("chosen").get<bool>(); }) -
-      hypotheses.begin())];
   EXPECT_TRUE(std::any_of(facings.begin(), facings.end(),
                           [&](const Eigen::Vector3d& f) { return f.dot(chosen_facing) < -std::cos(M_PI / 4); }));
   fs::remove_all(folder);
@@ -413,8 +413,6 @@ void MakeDottedScene(DottedScene* scene) {
   for (const SilhouetteView& view : scene->views) scene->pointers.push_back(&view);
 }
 
-// The frame cost's gradient (inside and coverage terms through Ceres' robust losses) against
-// central differences, with the correspondences held fixed.
 // The mean body standing with its right arm lowered, seen by a four-camera ring, and a start
 // off from it by a few centimetres and about 0.1 rad on every joint.
 struct PerturbedStanding {
@@ -459,6 +457,8 @@ TEST(PoseFitterTest, LaterSolvesStartFromTheTrustRegionTheOneBeforeEndedWith) {
   EXPECT_LE(rejected(TrackerOptions().trust_region_radius, 4), 4);
 }
 
+// The frame cost's gradient (inside and coverage terms through Ceres' robust losses) against
+// central differences, with the correspondences held fixed.
 TEST(PoseFitterTest, CostGradientMatchesFiniteDifferences) {
   DottedScene scene;
   MakeDottedScene(&scene);
