@@ -202,9 +202,10 @@ std::vector<PoseFitResult> Tracker::HeadingPerQuarter(std::vector<PoseFitResult>
   return kept;
 }
 
-void Tracker::RefitFromStarts(const std::vector<const SilhouetteView*>& views, const std::vector<Eigen::VectorXd>& starts,
+bool Tracker::RefitFromStarts(const std::vector<const SilhouetteView*>& views, const std::vector<Eigen::VectorXd>& starts,
                               const Eigen::VectorXd* prior, int max_iterations, const ExtraResiduals& extra, int threads,
                               const std::string& what, PoseFitResult* fit, int* iterations) const {
+  bool replaced = false;
   std::vector<PoseFitResult> trials(starts.size());
   ParallelFor(static_cast<int>(starts.size()), threads, [&](int i) {
     trials[i] = fitter_->Fit(views, starts[i], prior != nullptr ? *prior : starts[i], prior != nullptr ? 1.0 : 0.0,
@@ -213,13 +214,19 @@ void Tracker::RefitFromStarts(const std::vector<const SilhouetteView*>& views, c
   for (size_t i = 0; i < trials.size(); ++i) {
     *iterations += trials[i].iterations;
     spdlog::debug("{} start {}: cost {:.1f} against {:.1f}", what, i, trials[i].cost, fit->cost);
-    if (trials[i].cost < fit->cost) *fit = trials[i];
+    if (trials[i].cost < fit->cost) {
+      *fit = trials[i];
+      replaced = true;
+    }
   }
+  return replaced;
 }
 
-void Tracker::TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior,
-                             int max_iterations, const ExtraResiduals& extra, PoseFitResult* fit,
-                             const std::vector<std::string>& sides, const std::vector<double>& abductions_rad) const {
+std::vector<std::string> Tracker::TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior,
+                                                int max_iterations, const ExtraResiduals& extra, PoseFitResult* fit,
+                                                const std::vector<std::string>& sides,
+                                                const std::vector<double>& abductions_rad) const {
+  std::vector<std::string> moved;
   int iterations = fit->iterations;
   for (const std::string& side : sides) {
     const Pose from = rig_.ToPose(fit->parameters);
@@ -228,9 +235,12 @@ void Tracker::TryArmsLowered(const std::vector<const SilhouetteView*>& views, co
       starts.push_back(rig_.FromPose(LowerArms(model_, shape_, from, world_up_, {side}, abduction)));
     }
     // One after another: the callers run their own fits on all threads.
-    RefitFromStarts(views, starts, prior, max_iterations, extra, 1, side + " arm lowered", fit, &iterations);
+    if (RefitFromStarts(views, starts, prior, max_iterations, extra, 1, side + " arm lowered", fit, &iterations)) {
+      moved.push_back(side);
+    }
   }
   fit->iterations = iterations;
+  return moved;
 }
 
 Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& parameters,
@@ -327,6 +337,20 @@ Eigen::VectorXd PredictPose(const Eigen::VectorXd& previous, const Eigen::Vector
   return previous + damping * static_cast<double>(steps) / std::max(1, last_step) * (previous - *before_previous);
 }
 
+void StopArmMotion(const BodyModel& model, const Rig& rig, const std::vector<std::string>& sides,
+                   const Eigen::VectorXd& previous, Eigen::VectorXd* before_previous) {
+  for (const std::string& side : sides) {
+    const std::optional<int> arm = model.Tree().Find(side + "Arm");
+    if (!arm) continue;
+    for (int bone : model.Tree().Subtree(*arm)) {
+      const int offset = rig.ParameterOffset(bone);
+      if (offset < 0) continue;
+      const int count = rig.Joint(bone).NumParameters();
+      before_previous->segment(offset, count) = previous.segment(offset, count);
+    }
+  }
+}
+
 Eigen::VectorXd Tracker::Predict(const Eigen::VectorXd& previous, const Eigen::VectorXd* before_previous, int steps,
                                  int last_step) const {
   return PredictPose(previous, before_previous, options_.velocity_damping, steps, last_step);
@@ -392,8 +416,10 @@ bool Tracker::CostJumped(const std::vector<double>& recent_costs, double cost) c
   return cost > options_.recheck_cost_ratio * last[n / 2];
 }
 
-void Tracker::RecheckArms(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& prediction,
-                          const ExtraResiduals& extra, PoseFitResult* fit) const {
+std::vector<std::string> Tracker::RecheckArms(const std::vector<const SilhouetteView*>& views,
+                                             const Eigen::VectorXd& prediction, const ExtraResiduals& extra,
+                                             PoseFitResult* fit) const {
+  std::vector<std::string> moved;
   const double before = fit->cost;
   int iterations = fit->iterations;
   for (const std::string side : {"Left", "Right"}) {
@@ -405,11 +431,14 @@ void Tracker::RecheckArms(const std::vector<const SilhouetteView*>& views, const
     for (double twist : {M_PI / 2, -M_PI / 2}) starts.push_back(rig_.FromPose(TwistArm(model_, from, side, twist)));
     // On all threads; one after another with extra residuals (the physics prior's contact
     // forces carry over from one fit to the next).
-    RefitFromStarts(views, starts, &prediction, options_.max_iterations, extra, extra ? 1 : options_.threads,
-                    side + " arm rechecked", fit, &iterations);
+    if (RefitFromStarts(views, starts, &prediction, options_.max_iterations, extra, extra ? 1 : options_.threads,
+                        side + " arm rechecked", fit, &iterations)) {
+      moved.push_back(side);
+    }
   }
   fit->iterations = iterations;
   spdlog::debug("cost {:.1f} jumped; arms rechecked: {:.1f}", before, fit->cost);
+  return moved;
 }
 
 void Tracker::EnablePhysics(const PhysicsOptions& options, double fps) {
@@ -587,17 +616,22 @@ std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> 
       physics_terms = [this](ceres::Problem* problem, double* parameters) { physics_->AddResiduals(problem, parameters); };
     }
     PoseFitResult fit = fitter_->Fit(usable, prediction, prediction, 1.0, options_.max_iterations, physics_terms);
+    std::vector<std::string> moved;  // the arms a check moved
     if (options_.arm_check_frames > 0 && ++frames_since_arm_check_ >= options_.arm_check_frames) {
       frames_since_arm_check_ = 0;
       // One arm and one start a check, the left and the right in turn, each through the starts:
       // a check costs a fit, and this keeps the frames' mean cost close to their median.
       const std::vector<double>& abductions = options_.arm_abductions_rad;
       const int check = arm_checks_++;
-      TryArmsLowered(usable, &prediction, options_.max_iterations, physics_terms, &fit, {check % 2 == 0 ? "Left" : "Right"},
-                     {abductions[(check / 2) % abductions.size()]});
+      moved = TryArmsLowered(usable, &prediction, options_.max_iterations, physics_terms, &fit,
+                             {check % 2 == 0 ? "Left" : "Right"}, {abductions[(check / 2) % abductions.size()]});
     }
-    if (CostJumped(recent_costs_, fit.cost)) RecheckArms(usable, prediction, physics_terms, &fit);
+    if (CostJumped(recent_costs_, fit.cost)) {
+      for (const std::string& side : RecheckArms(usable, prediction, physics_terms, &fit)) moved.push_back(side);
+    }
     final_frames.push_back(Finalise(frame, views, fit.parameters, fit.cost, fit.iterations, MillisecondsSince(start), false));
+    // A check's jump is a correction, not motion.
+    if (previous_ && before_previous_) StopArmMotion(model_, rig_, moved, *previous_, &*before_previous_);
     return final_frames;
   }
   if (static_cast<int>(held_.size()) >= options_.window_frames) return DecideWindow();

@@ -82,6 +82,13 @@ Pose TwistArm(const BodyModel& model, Pose pose, const std::string& side, double
 // the side into legs split sideways with the body turned across the walk.
 Pose Stride(const BodyModel& model, Pose pose, const std::string& forward, double angle_rad);
 
+// Takes the arms of `sides` ("Left", "Right": every bone from the upper arm down) out of the
+// velocity PredictPose extrapolates: their parameters in `before_previous` set to `previous`'s.
+// For an arm that an arm check moved to another start in the last frame: that jump is a
+// correction, not motion, and carried on it would throw the arm as far again past where it is.
+void StopArmMotion(const BodyModel& model, const Rig& rig, const std::vector<std::string>& sides,
+                   const Eigen::VectorXd& previous, Eigen::VectorXd* before_previous);
+
 // The damped constant-velocity prediction of a pose: `previous` plus `damping` times the
 // velocity from `before_previous` (null: no motion), taken `last_step` frames before it, over
 // `steps` frames (more than one when frames were dropped).
@@ -177,13 +184,15 @@ class Tracker {
   // the fit's prior (null: none) and extra residuals; fit->iterations counts theirs too.
   // `sides`: the arms tried ("Left", "Right"), in that order; `abductions_rad`: the angles tried
   // (empty: all of options.arm_abductions_rad).
-  void TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior, int max_iterations,
-                      const ExtraResiduals& extra, PoseFitResult* fit, const std::vector<std::string>& sides = {"Left", "Right"},
-                      const std::vector<double>& abductions_rad = {}) const;
+  // Returns the sides whose refit was kept.
+  std::vector<std::string> TryArmsLowered(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd* prior,
+                                          int max_iterations, const ExtraResiduals& extra, PoseFitResult* fit,
+                                          const std::vector<std::string>& sides = {"Left", "Right"},
+                                          const std::vector<double>& abductions_rad = {}) const;
   // Fits from each of `starts` (on `threads` threads) with `prior` (null: none) and `extra`,
   // and keeps the cheapest when it costs less than *fit (of equal costs the first); adds their
-  // iterations to *iterations. `what` names them in the debug log.
-  void RefitFromStarts(const std::vector<const SilhouetteView*>& views, const std::vector<Eigen::VectorXd>& starts,
+  // iterations to *iterations; returns whether one was kept. `what` names them in the debug log.
+  bool RefitFromStarts(const std::vector<const SilhouetteView*>& views, const std::vector<Eigen::VectorXd>& starts,
                        const Eigen::VectorXd* prior, int max_iterations, const ExtraResiduals& extra, int threads,
                        const std::string& what, PoseFitResult* fit, int* iterations) const;
   // The views of a frame the fit uses: not empty, not left out.
@@ -218,9 +227,9 @@ class Tracker {
   // Each arm in turn refitted from every start at once, keeping what costs least: lowered at
   // each of arm_abductions_rad (LowerArms) and the upper arm twisted a quarter turn either way
   // (TwistArm). The refits use `prediction` as their prior and `extra`; fit->iterations counts
-  // theirs too.
-  void RecheckArms(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& prediction,
-                   const ExtraResiduals& extra, PoseFitResult* fit) const;
+  // theirs too. Returns the sides whose refit was kept.
+  std::vector<std::string> RecheckArms(const std::vector<const SilhouetteView*>& views, const Eigen::VectorXd& prediction,
+                                       const ExtraResiduals& extra, PoseFitResult* fit) const;
 
   const BodyModel& model_;
   const Rig& rig_;

@@ -49,6 +49,37 @@ TEST(TrackerTest, PredictionSpansDroppedFrames) {
   EXPECT_TRUE(PredictPose(previous, &before, 0.7, 1, 2).isApprox(Eigen::Vector2d(2.35, -0.65)));  // a gap before
 }
 
+// An arm an arm check moved to another start is predicted where it now is: the jump is a
+// correction, and carried on as velocity it threw the arm as far again past its place (on the
+// real recording the next frames' costs then jumped too, and each was rechecked: 12 rechecks
+// in 85 frames against 8 without the jump's velocity). The other arm and the root go on moving.
+TEST(TrackerTest, AnArmACheckMovedIsPredictedWhereItIs) {
+  const BodyModel& model = DefaultModel();
+  const Rig& rig = DefaultRig();
+  const Eigen::VectorXd before = rig.NeutralParameters();
+  Eigen::VectorXd previous = before;
+  previous[0] += 0.03;  // the root walked 3 cm
+  std::vector<int> left_arm, right_arm;
+  for (const auto& [side, indices] : {std::pair{"Left", &left_arm}, std::pair{"Right", &right_arm}}) {
+    for (int bone : model.Tree().Subtree(*model.Tree().Find(std::string(side) + "Arm"))) {
+      for (int k = 0; k < rig.Joint(bone).NumParameters(); ++k) indices->push_back(rig.ParameterOffset(bone) + k);
+    }
+  }
+  ASSERT_GE(left_arm.size(), 3u);
+  for (int index : left_arm) previous[index] += 0.5;    // the check's jump
+  for (int index : right_arm) previous[index] += 0.05;  // motion
+  Eigen::VectorXd stopped = before;
+  StopArmMotion(model, rig, {"Left"}, previous, &stopped);
+  const Eigen::VectorXd prediction = PredictPose(previous, &stopped, 0.7, 1, 1);
+  for (int index : left_arm) EXPECT_DOUBLE_EQ(prediction[index], previous[index]) << index;
+  for (int index : right_arm) EXPECT_NEAR(prediction[index], previous[index] + 0.7 * 0.05, 1e-12) << index;
+  EXPECT_NEAR(prediction[0], previous[0] + 0.7 * 0.03, 1e-12);
+  // No side named: the velocity is left whole.
+  Eigen::VectorXd untouched = before;
+  StopArmMotion(model, rig, {}, previous, &untouched);
+  EXPECT_EQ(untouched, before);
+}
+
 // The initial search's arms-down start: each hand hangs below its shoulder, on its own side of
 // the body and clear of it. (A fixed ±1.2 rad turn from the shipped model's rest pose crossed
 // the arms in front of the body, and the tracker kept the crossed arms: 107 mm MPJPE on the
