@@ -218,9 +218,10 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
     ExpandBody(model, groups, x.data(), &shape.bone_lengths_m, &shape.shape);
     return shape;
   };
+  const std::vector<int> point_vertices = SpreadVertices(model, options.model_points, options.model_points_per_bone);
   // Each frame's pose with the given body (the frames independently, on all threads).
   const auto fit_poses = [&](const Eigen::VectorXd& x) {
-    const PoseFitter refitted(model, rig, shape_of(x), options);
+    const PoseFitter refitted(model, rig, shape_of(x), options, point_vertices);
     std::vector<PoseFitResult> fits(frames.size());
     ParallelFor(static_cast<int>(frames.size()), options.threads, [&](int f) {
       fits[f] = refitted.Fit(frames[f].views, result.parameters[f], result.parameters[f], 0.0, options.max_iterations);
@@ -246,7 +247,7 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
     // once; alternating the two would crawl along that valley). Correspondences are refreshed
     // once in between.
     for (int refresh = 0; refresh < 2; ++refresh) {
-      const PoseFitter current(model, rig, shape_of(body), options);
+      const PoseFitter current(model, rig, shape_of(body), options, point_vertices);
       ceres::Problem problem;
       for (size_t f = 0; f < frames.size(); ++f) {
         if (frames[f].views.empty()) continue;
@@ -255,10 +256,10 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
         const Eigen::Matrix3Xd points = current.ModelPoints(result.parameters[f], &normals);
         // Points of [pose, body]: the pose part through a fitter of that body (its analytic pose
         // Jacobian), the body part by BodyPointsAndJacobian.
-        auto function = [&model, &rig, &groups, &options, &shape_of, num_pose, n](
+        auto function = [&model, &rig, &groups, &options, &shape_of, &point_vertices, num_pose, n](
                             const double* x, Eigen::Matrix3Xd* points_out, Eigen::MatrixXd* jacobian) {
           const Eigen::VectorXd body_x = Eigen::Map<const Eigen::VectorXd>(x + num_pose, n);
-          const PoseFitter fitter(model, rig, shape_of(body_x), options);
+          const PoseFitter fitter(model, rig, shape_of(body_x), options, point_vertices);
           Eigen::MatrixXd pose_jacobian, body_jacobian;
           fitter.PointsAndJacobian(x, points_out, jacobian != nullptr ? &pose_jacobian : nullptr);
           if (jacobian == nullptr) return;

@@ -62,13 +62,61 @@ ceres::CostFunction* NewJointPrior(const Rig& rig, const TrackerOptions& options
   return new PriorResidual(rig.NeutralParameters(), weights);
 }
 
+std::vector<int> SpreadVertices(const BodyModel& model, int count, int per_bone) {
+  const BodyModelData& data = model.Data();
+  const Eigen::Matrix3Xd& vertices = data.mean_vertices_m;
+  const int n = static_cast<int>(vertices.cols());
+  std::vector<int> picked;
+  if (count <= 0 || n == 0) return picked;
+  Eigen::ArrayXd nearest = Eigen::ArrayXd::Constant(n, std::numeric_limits<double>::infinity());
+  const auto pick = [&](int v) {
+    picked.push_back(v);
+    nearest = nearest.min((vertices.colwise() - vertices.col(v)).colwise().squaredNorm().transpose().array());
+  };
+  // Each bone's share first, over the vertices it moves most (smaller when the bones' shares
+  // would come to more than `count`).
+  if (per_bone > 0) {
+    std::vector<std::vector<int>> by_bone(model.NumBones());
+    for (int v = 0; v < n; ++v) {
+      int bone = -1;
+      float most = -1;
+      for (int k = data.weight_offsets[v]; k < data.weight_offsets[v + 1]; ++k) {
+        if (data.weight_values[k] > most) most = data.weight_values[k], bone = data.weight_bones[k];
+      }
+      if (bone >= 0) by_bone[bone].push_back(v);
+    }
+    const int owners = static_cast<int>(
+        std::count_if(by_bone.begin(), by_bone.end(), [](const std::vector<int>& own) { return !own.empty(); }));
+    per_bone = std::min(per_bone, count / std::max(1, owners));
+    for (const std::vector<int>& own : by_bone) {
+      for (int k = 0; k < per_bone && k < static_cast<int>(own.size()); ++k) {
+        int farthest = own.front();
+        for (int v : own) if (nearest[v] > nearest[farthest]) farthest = v;
+        if (!(nearest[farthest] > 0)) break;
+        pick(farthest);
+      }
+    }
+  }
+  int next = 0;
+  nearest.maxCoeff(&next);
+  while (static_cast<int>(picked.size()) < std::min(count, n) && nearest[next] > 0) {
+    pick(next);
+    nearest.maxCoeff(&next);
+  }
+  std::sort(picked.begin(), picked.end());
+  return picked;
+}
+
 PoseFitter::PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options)
+    : PoseFitter(model, rig, shape, options, SpreadVertices(model, options.model_points, options.model_points_per_bone)) {}
+
+PoseFitter::PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options,
+                       const std::vector<int>& point_vertices)
     : model_(model), rig_(rig), shape_(shape), options_(options) {
   shape_.CheckFor(model);
   rest_.resize(model.NumBones());
   RestSkeleton(model, shape_.bone_lengths_m.data(), rest_.data());
-  const int step = std::max(1, model.NumVertices() / options.model_points);
-  for (int v = 0; v < model.NumVertices(); v += step) point_vertices_.push_back(v);
+  point_vertices_ = point_vertices;
   // Points moved by the same bones side by side: they share their Jacobian's non-zero columns,
   // which the silhouette block's normal equations sum over once per run of such points.
   const BodyModelData& data = model.Data();

@@ -49,9 +49,22 @@ struct PoseFitResult {
   bool converged = false;
 };
 
+// `count` vertices (all when fewer) spread over the model's mean template by farthest-point
+// sampling, each next the vertex farthest from those picked: first up to `per_bone` for each
+// bone among the vertices it moves most (fewer when the bones' shares would exceed `count`),
+// then the rest over the whole body; in index order.
+// Even over the surface, a hand (its bones together) would get 2 % of the points; the share
+// per bone keeps the small parts that place a limb in view.
+std::vector<int> SpreadVertices(const BodyModel& model, int count, int per_bone);
+
 class PoseFitter {
  public:
+  // The model points: SpreadVertices(model, options.model_points, options.model_points_per_bone).
   PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options);
+  // The model points given (vertex indices; e.g. another fitter's PointVertices(), which saves
+  // sampling them again).
+  PoseFitter(const BodyModel& model, const Rig& rig, const BodyShape& shape, const TrackerOptions& options,
+             const std::vector<int>& point_vertices);
 
   // Fits from `start`; `prior` (same size) is the prediction the prior pulls towards, and
   // `prior_scale` scales the prior's weights (0 turns it off). Empty views are skipped.

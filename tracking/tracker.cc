@@ -54,9 +54,10 @@ Tracker::Tracker(const BodyModel& model, const Rig& rig, const BodyShape& shape,
       rig_(rig),
       shape_(shape),
       options_(options),
+      point_vertices_(SpreadVertices(model, options.model_points, options.model_points_per_bone)),
       world_up_(world_up.normalized()),
       mean_shape_(shape),
-      fitter_(std::make_unique<PoseFitter>(model, rig, shape, options)) {}
+      fitter_(std::make_unique<PoseFitter>(model, rig, shape, options, point_vertices_)) {}
 
 std::vector<const SilhouetteView*> Tracker::Usable(const std::vector<SilhouetteView>& views, std::vector<int>* indices) const {
   std::vector<const SilhouetteView*> usable;
@@ -255,7 +256,7 @@ Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& 
     scales[i] = 1.0 - options_.scale_range + 2 * options_.scale_range * i / (count - 1);
     BodyShape shape = mean_shape_;
     shape.bone_lengths_m *= scales[i];
-    const PoseFitter fitter(model_, rig_, shape, options_);
+    const PoseFitter fitter(model_, rig_, shape, options_, point_vertices_);
     // The root sits lower or higher with the legs' length.
     const PoseFitResult fit = fitter.Fit(views, parameters, parameters, 0.0, options_.max_iterations);
     costs[i] = fit.cost;
@@ -276,7 +277,7 @@ Eigen::VectorXd Tracker::MeasureScale(const std::vector<const SilhouetteView*>& 
                 costs.back(), scales.back());
   shape_ = mean_shape_;
   shape_.bone_lengths_m *= scale_;
-  fitter_ = std::make_unique<PoseFitter>(model_, rig_, shape_, options_);
+  fitter_ = std::make_unique<PoseFitter>(model_, rig_, shape_, options_, point_vertices_);
   const PoseFitResult fit = fitter_->Fit(views, fits[best], fits[best], 0.0, options_.max_iterations);
   *iterations += fit.iterations;
   return fit.parameters;
@@ -466,7 +467,7 @@ void Tracker::StartWindow(int frame, std::vector<SilhouetteView> views) {
         scaled_ = false;
         scale_ = 1.0;
         shape_ = mean_shape_;
-        fitter_ = std::make_unique<PoseFitter>(model_, rig_, shape_, options_);
+        fitter_ = std::make_unique<PoseFitter>(model_, rig_, shape_, options_, point_vertices_);
         const double check_ms = MillisecondsSince(start);
         StartWindow(frame, std::move(views));
         held_.back().solve_ms += check_ms;
@@ -547,7 +548,7 @@ std::vector<TrackedFrame> Tracker::DecideWindow() {
     for (int index : picked) frames.push_back(BodyFitFrame{Usable(held_[index].views), chosen.parameters[index]});
     const BodyFitResult body = FitBody(model_, rig_, shape_, frames, options_);
     shape_ = body.shape;
-    fitter_ = std::make_unique<PoseFitter>(model_, rig_, shape_, options_);
+    fitter_ = std::make_unique<PoseFitter>(model_, rig_, shape_, options_, point_vertices_);
     body_fitted_ = true;
     for (size_t k = 0; k < picked.size(); ++k) chosen.parameters[picked[k]] = body.parameters[k];
     chosen.iterations.back() += body.iterations;

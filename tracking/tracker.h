@@ -235,6 +235,7 @@ class Tracker {
   const Rig& rig_;
   BodyShape shape_;
   TrackerOptions options_;
+  std::vector<int> point_vertices_;  // the model points of every fitter (SpreadVertices, sampled once)
   Eigen::Vector3d world_up_;
   BodyShape mean_shape_;
   double scale_ = 1.0;

@@ -17,6 +17,7 @@ bool TrackerOptions::Check() const {
   };
   require(working_scale > 0 && working_scale <= 1, "working_scale must be in (0, 1]");
   require(model_points >= 20, "model_points must be at least 20");
+  require(model_points_per_bone >= 0, "model_points_per_bone must not be negative");
   require(contour_samples >= 0, "contour_samples must not be negative");
   require(inside_weight >= 0 && coverage_weight >= 0, "weights must not be negative");
   require(inside_loss_px > 0 && coverage_loss_px > 0 && coverage_loss_coarse_px > 0, "loss scales must be positive");
@@ -54,6 +55,7 @@ TrackerOptions ReadTrackerOptions(const std::filesystem::path& path) {
   TrackerOptions options;
   reader.Read("working_scale", &options.working_scale);
   reader.Read("model_points", &options.model_points);
+  reader.Read("model_points_per_bone", &options.model_points_per_bone);
   reader.Read("contour_samples", &options.contour_samples);
   reader.Read("inside_weight", &options.inside_weight);
   reader.Read("inside_loss_px", &options.inside_loss_px);

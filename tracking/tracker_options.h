@@ -10,8 +10,15 @@ namespace mocap {
 struct TrackerOptions {
   // Silhouettes and cameras are scaled by this before fitting.
   double working_scale = 0.5;
-  // Model vertices projected into every view, and silhouette contour pixels per view.
+  // Model vertices projected into every view (SpreadVertices: spread evenly over the body, at
+  // least model_points_per_bone for each bone among the vertices it moves most), and
+  // silhouette contour pixels per view. Every 16th vertex, as before 2026-12-22, put over half
+  // the points on the head and hands (the mesh is densest there) and lost tracks at other
+  // counts: summed MPJPE over the benchmark 324 / 355 / 649 mm at 800 / 900 / 700 points
+  // against 263 / 265 / 269 spread with 6 a bone (4: 265 / 271 / 293, 8: 274 / 272 / 284, 12: 288
+  // at 800, none: 297 / 286 / 302; scripts/run_benchmark.sh).
   int model_points = 800;
+  int model_points_per_bone = 6;
   int contour_samples = 120;
   // Residual weights and robust scales (pixels at working resolution).
   double inside_weight = 1.0;

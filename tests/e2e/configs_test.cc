@@ -89,9 +89,10 @@ TEST(ConfigsTest, TrackerConfigRejectsUnknownKeysAndBadValues) {
   EXPECT_NE(message_of(R"({"recheck_cost_ratio": 0.5})").find("tracker.json"), std::string::npos);
   EXPECT_NE(message_of(R"({"recheck_frames": 0})").find("tracker.json"), std::string::npos);
   EXPECT_NE(message_of(R"({"trust_region_radius": 0})").find("tracker.json"), std::string::npos);
+  EXPECT_NE(message_of(R"({"model_points_per_bone": -1})").find("tracker.json"), std::string::npos);
   EXPECT_EQ(message_of(R"({"arm_abductions_rad": [0.25, 1.0], "twist_prior_weight": 0})"), "");
   EXPECT_EQ(message_of(R"({"recheck_cost_ratio": 1.3, "recheck_frames": 5})"), "");
-  EXPECT_EQ(message_of(R"({"trust_region_radius": 1e4})"), "");
+  EXPECT_EQ(message_of(R"({"trust_region_radius": 1e4, "model_points_per_bone": 0})"), "");
   fs::remove_all(folder);
 }
 

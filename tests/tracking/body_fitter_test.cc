@@ -106,12 +106,12 @@ std::vector<BodyFitFrame> WalkFrames(const BodyShape& truth, const TrackerOption
 // cameras in three poses of a walk: fitted from the mean with the plain length prior, the lengths
 // the silhouettes see move towards the truth. They do not come all the way (measured 2026-12-15:
 // mean error 19.4 mm at the start, 14.3 mm fitted; 2026-12-22, with each solve starting from the
-// trust region the one before ended with, 15.3): the silhouette cost of the true body, poses
-// refitted, is still higher than the mean body's, so the terms themselves carry a bias this test
-// will show shrinking when it is found. The shipped proportion prior holds such a body near the
-// proportions people have: it lengthens the trunk and arms with the legs (mean error 19.6 mm
-// on 2026-12-22, 18.8 before the trust region change), and only the leg, which the silhouettes of a
-// walk show best, is asserted for it.
+// trust region the one before ended with, 15.3; with the model points spread over the body,
+// SpreadVertices, 13.5): the silhouette cost of the true body, poses refitted, is still higher
+// than the mean body's, so the terms themselves carry a bias this test will show shrinking when
+// it is found. The shipped proportion prior, which lengthens the trunk and arms with the legs,
+// held such a body near typical proportions while the points were every 16th vertex (mean error
+// 19.6 mm, no better than the start); with the points spread it comes to 9.0 mm.
 TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
   const BodyModel& model = DefaultModel();
   const Rig& rig = DefaultRig();
@@ -142,9 +142,11 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
               1000 * error(plain), 1000 * error(shipped));
   EXPECT_GT(error(start), 0.015);
   EXPECT_LT(error(plain), 0.85 * error(start));
+  EXPECT_LT(error(shipped), 0.6 * error(start));
   // The leg comes within 25 mm with the shipped prior (it started 64 mm short; measured 18 mm with
   // the shipped length prior, 100 per relative change, and 10 mm with 30, which the benchmark's
-  // MakeHuman subjects measured worse: README, "Bone lengths' prior"; 19 mm on 2026-12-22).
+  // MakeHuman subjects measured worse: README, "Bone lengths' prior"; 19 mm on 2026-12-22, 21 mm
+  // with the points spread, the trunk and arms much nearer).
   const auto leg = [](const BodyShape& shape) {
     return shape.bone_lengths_m[Bone("LeftUpLeg")] + shape.bone_lengths_m[Bone("LeftLeg")];
   };
@@ -157,7 +159,7 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
 // measured the benchmark's small woman 8 % large. The fit moves along the components (their
 // span holds the move) and ends nearer the truth than its start, and not farther than with the
 // plain prior (measured 2026-12-21: 21.9 mm at the start, 18.7 with, 19.3 without, mean over the
-// bones the silhouettes see). It does not undo the silhouette terms' pull towards larger bodies
+// bones the silhouettes see; 2026-12-22, the model points spread over the body: 13.3 and 17.9). It does not undo the silhouette terms' pull towards larger bodies
 // (the test above): started at her size, the same fit grew her legs and arms by 1–3 cm (20.4 mm
 // with, 16.2 without). The benchmark measures what it does on whole sequences (README).
 TEST(BodyFitterTest, LengthComponentsShapeTheFitsMove) {

@@ -2,6 +2,8 @@
 #include "tracking/tracker.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <memory>
@@ -365,6 +367,55 @@ TEST(TrackerTest, TracksTheSameOnOneThreadAndOnTwo) {
     }
   }
   fs::remove_all(folder);
+}
+
+// The model points cover the body evenly and keep a share on every bone. Every 16th vertex of
+// the shipped mesh, as before, put 31 % of the points on the head and 12 % on each hand (the
+// mesh is densest there), and lost tracks on the benchmark at some point counts.
+TEST(PoseFitterTest, ModelPointsAreSpreadOverTheBodyWithAShareOnEveryBone) {
+  const BodyModel& model = DefaultModel();
+  const BodyModelData& data = model.Data();
+  const Eigen::Matrix3Xd& vertices = data.mean_vertices_m;
+  std::vector<int> dominant(model.NumVertices());
+  for (int v = 0; v < model.NumVertices(); ++v) {
+    float most = -1;
+    for (int k = data.weight_offsets[v]; k < data.weight_offsets[v + 1]; ++k) {
+      if (data.weight_values[k] > most) most = data.weight_values[k], dominant[v] = data.weight_bones[k];
+    }
+  }
+  // The farthest any vertex lies from its nearest point.
+  const auto reach = [&](const std::vector<int>& points) {
+    double farthest = 0;
+    for (int v = 0; v < model.NumVertices(); ++v) {
+      double nearest = std::numeric_limits<double>::infinity();
+      for (int p : points) nearest = std::min(nearest, (vertices.col(v) - vertices.col(p)).squaredNorm());
+      farthest = std::max(farthest, nearest);
+    }
+    return std::sqrt(farthest);
+  };
+  const std::vector<int> spread = SpreadVertices(model, 800, 8);
+  ASSERT_EQ(spread.size(), 800u);
+  EXPECT_TRUE(std::is_sorted(spread.begin(), spread.end()));
+  EXPECT_EQ(std::adjacent_find(spread.begin(), spread.end()), spread.end());  // no vertex twice
+  std::vector<int> strided;
+  for (int v = 0; v < model.NumVertices(); v += 16) strided.push_back(v);
+  const double spread_reach = reach(spread), strided_reach = reach(strided);
+  std::printf("farthest vertex from a point: spread %.1f mm, every 16th vertex %.1f mm (%zu points)\n",
+              1000 * spread_reach, 1000 * strided_reach, strided.size());
+  EXPECT_LT(spread_reach, 0.7 * strided_reach);
+  std::vector<int> per_bone(model.NumBones(), 0), owned(model.NumBones(), 0);
+  for (int v = 0; v < model.NumVertices(); ++v) ++owned[dominant[v]];
+  for (int p : spread) ++per_bone[dominant[p]];
+  for (int bone = 0; bone < model.NumBones(); ++bone) {
+    EXPECT_GE(per_bone[bone], std::min(8, owned[bone])) << data.bone_names[bone];
+  }
+  // Without the share the small bones get few, and with more than there are vertices, all.
+  const std::vector<int> even = SpreadVertices(model, 800, 0);
+  const int finger = *model.Tree().Find("LeftHandFinger1");
+  EXPECT_LT(std::count_if(even.begin(), even.end(), [&](int p) { return dominant[p] == finger; }), 8);
+  EXPECT_EQ(SpreadVertices(model, model.NumVertices() + 5, 8).size(), static_cast<size_t>(model.NumVertices()));
+  // The shares never make more points than asked for.
+  EXPECT_EQ(SpreadVertices(model, 100, 8).size(), 100u);
 }
 
 TEST(PoseFitterTest, PointJacobianMatchesFiniteDifferences) {
