@@ -627,10 +627,15 @@ std::vector<TrackedFrame> Tracker::Track(int frame, std::vector<SilhouetteView> 
       moved = TryArmsLowered(usable, &prediction, options_.max_iterations, physics_terms, &fit,
                              {check % 2 == 0 ? "Left" : "Right"}, {abductions[(check / 2) % abductions.size()]});
     }
+    bool new_level = false;
     if (CostJumped(recent_costs_, fit.cost)) {
       for (const std::string& side : RecheckArms(usable, prediction, physics_terms, &fit)) moved.push_back(side);
+      // Still above the frames before: the silhouettes cost more now, not an arm lost; the next
+      // frames are compared with this one (else each would be rechecked until the median caught up).
+      new_level = CostJumped(recent_costs_, fit.cost);
     }
     final_frames.push_back(Finalise(frame, views, fit.parameters, fit.cost, fit.iterations, MillisecondsSince(start), false));
+    if (new_level && final_frames.back().status != "lost") recent_costs_.assign(1, fit.cost);
     // A check's jump is a correction, not motion.
     if (previous_ && before_previous_) StopArmMotion(model_, rig_, moved, *previous_, &*before_previous_);
     return final_frames;

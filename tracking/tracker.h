@@ -219,7 +219,8 @@ class Tracker {
   TrackedFrame Finalise(int frame, const std::vector<SilhouetteView>& views, const Eigen::VectorXd& parameters,
                         double cost, int iterations, double solve_ms, bool initialised);
 
-  // Keeps the costs of the last recheck_frames frames made final and not lost (Finalise).
+  // Keeps the costs of the last recheck_frames frames made final and not lost (Finalise); a
+  // frame tracked one by one whose cost stays jumped after its arm recheck starts them afresh.
   void RememberCost(double cost);
   // Whether `cost` exceeds recheck_cost_ratio times the median of the last recheck_frames of
   // `recent_costs` (false when off or there are none).

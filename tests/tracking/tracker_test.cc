@@ -516,6 +516,52 @@ struct PerturbedStanding {
   Eigen::VectorXd start;
 };
 
+// The arm recheck runs when a frame's cost jumps above the recent frames'. When the recheck
+// finds nothing that brings it back, the silhouettes themselves cost more now (on the real
+// recording the person's outline changed over a few frames), and the frames after it are
+// compared with that cost: without that, each of them was rechecked in turn (eight more fits a
+// frame) until the median caught up. Here a square that no model point can cover joins every
+// view from the fifth frame on.
+TEST(TrackerTest, ACostThatStaysHighAfterItsRecheckIsTheNewLevel) {
+  const BodyModel& model = DefaultModel();
+  const BodyShape shape = BodyShape::Mean(model);
+  const Pose standing = StandingWithTheRightArmLowered(model, shape);
+  TrackerOptions options = FastTrackerOptions();
+  options.window_frames = 3;
+  options.body_frames = 0;
+  options.arm_check_frames = 0;  // only the recheck adds fits
+  const Calibration ring = testing::TestRing(4);
+  const std::vector<SilhouetteView> plain = testing::RenderedViews(model, shape, standing, ring, options.contour_samples);
+  const auto views_of = [&](bool blotted) {
+    std::vector<SilhouetteView> views;
+    for (const SilhouetteView& view : plain) {
+      cv::Mat mask = view.Mask().clone();
+      if (blotted) cv::rectangle(mask, cv::Rect(10, 10, 40, 40), cv::Scalar(255), cv::FILLED);
+      views.emplace_back(view.GetCamera(), mask, options.contour_samples);
+    }
+    return views;
+  };
+  Tracker tracker(model, DefaultRig(), shape, options, Eigen::Vector3d::UnitZ());
+  std::vector<TrackedFrame> frames;
+  for (int frame = 0; frame < 12; ++frame) {
+    for (TrackedFrame& done : tracker.Track(frame, views_of(frame >= 5))) frames.push_back(std::move(done));
+  }
+  for (TrackedFrame& done : tracker.Finish()) frames.push_back(std::move(done));
+  ASSERT_EQ(frames.size(), 12u);
+  // A recheck's eight fits come on top of the frame's own.
+  const int own = options.max_iterations * options.correspondence_rounds;
+  std::vector<int> rechecked;
+  for (const TrackedFrame& frame : frames) {
+    EXPECT_EQ(frame.status, "ok") << frame.frame;
+    if (frame.frame >= options.window_frames && frame.iterations > 2 * own) rechecked.push_back(frame.frame);
+  }
+  std::printf("frames rechecked:");
+  for (int frame : rechecked) std::printf(" %d", frame);
+  std::printf("; costs: %.0f before the square, %.0f after\n", frames[4].cost, frames[11].cost);
+  EXPECT_GT(frames[11].cost, 1.5 * frames[4].cost);
+  EXPECT_EQ(rechecked, std::vector<int>{5});
+}
+
 // Each solve of a fit starts from the trust region the one before it ended with: from Ceres' own
 // start (1e4, a Gauss–Newton step) every solve had its first 3–4 steps turned down, and a fit
 // spent a third of its iterations on them.
