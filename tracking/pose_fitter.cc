@@ -63,8 +63,7 @@ ceres::CostFunction* NewJointPrior(const Rig& rig, const TrackerOptions& options
 }
 
 std::vector<int> SpreadVertices(const BodyModel& model, int count, int per_bone) {
-  const BodyModelData& data = model.Data();
-  const Eigen::Matrix3Xd& vertices = data.mean_vertices_m;
+  const Eigen::Matrix3Xd& vertices = model.Data().mean_vertices_m;
   const int n = static_cast<int>(vertices.cols());
   std::vector<int> picked;
   if (count <= 0 || n == 0) return picked;
@@ -77,14 +76,7 @@ std::vector<int> SpreadVertices(const BodyModel& model, int count, int per_bone)
   // would come to more than `count`).
   if (per_bone > 0) {
     std::vector<std::vector<int>> by_bone(model.NumBones());
-    for (int v = 0; v < n; ++v) {
-      int bone = -1;
-      float most = -1;
-      for (int k = data.weight_offsets[v]; k < data.weight_offsets[v + 1]; ++k) {
-        if (data.weight_values[k] > most) most = data.weight_values[k], bone = data.weight_bones[k];
-      }
-      if (bone >= 0) by_bone[bone].push_back(v);
-    }
+    for (int v = 0; v < n; ++v) by_bone[model.MainBones()[v]].push_back(v);
     const int owners = static_cast<int>(
         std::count_if(by_bone.begin(), by_bone.end(), [](const std::vector<int>& own) { return !own.empty(); }));
     per_bone = std::min(per_bone, count / std::max(1, owners));

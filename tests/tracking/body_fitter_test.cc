@@ -159,8 +159,8 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
 // measured the benchmark's small woman 8 % large. The fit moves along the components (their
 // span holds the move) and ends nearer the truth than its start, and not farther than with the
 // plain prior (measured 2026-12-21: 21.9 mm at the start, 18.7 with, 19.3 without, mean over the
-// bones the silhouettes see; 2026-12-22, the model points spread over the body: 13.3 and 17.9). It does not undo the silhouette terms' pull towards larger bodies
-// (the test above): started at her size, the same fit grew her legs and arms by 1–3 cm (20.4 mm
+// bones the silhouettes see; 2026-12-22, the model points spread over the body: 13.3 and 17.9).
+// It does not undo the silhouette terms' pull towards larger bodies (the test above): started at her size, the same fit grew her legs and arms by 1–3 cm (20.4 mm
 // with, 16.2 without). The benchmark measures what it does on whole sequences (README).
 TEST(BodyFitterTest, LengthComponentsShapeTheFitsMove) {
   const BodyModel& model = DefaultModel();

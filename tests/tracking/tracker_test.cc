@@ -374,15 +374,8 @@ TEST(TrackerTest, TracksTheSameOnOneThreadAndOnTwo) {
 // mesh is densest there), and lost tracks on the benchmark at some point counts.
 TEST(PoseFitterTest, ModelPointsAreSpreadOverTheBodyWithAShareOnEveryBone) {
   const BodyModel& model = DefaultModel();
-  const BodyModelData& data = model.Data();
-  const Eigen::Matrix3Xd& vertices = data.mean_vertices_m;
-  std::vector<int> dominant(model.NumVertices());
-  for (int v = 0; v < model.NumVertices(); ++v) {
-    float most = -1;
-    for (int k = data.weight_offsets[v]; k < data.weight_offsets[v + 1]; ++k) {
-      if (data.weight_values[k] > most) most = data.weight_values[k], dominant[v] = data.weight_bones[k];
-    }
-  }
+  const Eigen::Matrix3Xd& vertices = model.Data().mean_vertices_m;
+  const std::vector<int>& dominant = model.MainBones();  // the bone that moves each vertex most
   // The farthest any vertex lies from its nearest point.
   const auto reach = [&](const std::vector<int>& points) {
     double farthest = 0;
@@ -407,7 +400,7 @@ TEST(PoseFitterTest, ModelPointsAreSpreadOverTheBodyWithAShareOnEveryBone) {
   for (int v = 0; v < model.NumVertices(); ++v) ++owned[dominant[v]];
   for (int p : spread) ++per_bone[dominant[p]];
   for (int bone = 0; bone < model.NumBones(); ++bone) {
-    EXPECT_GE(per_bone[bone], std::min(8, owned[bone])) << data.bone_names[bone];
+    EXPECT_GE(per_bone[bone], std::min(8, owned[bone])) << model.Tree().Name(bone);
   }
   // Without the share the small bones get few, and with more than there are vertices, all.
   const std::vector<int> even = SpreadVertices(model, 800, 0);
