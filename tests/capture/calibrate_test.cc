@@ -13,12 +13,12 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
-#include <unistd.h>
 
 #include "capture/board_render.h"
 
 #include "core/calibration.h"
 #include "core/error.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -149,7 +149,8 @@ TEST(BoardDetection, ReadsEveryNthFrameOfAVideoAndNamesTheMisses) {
   intrinsics.cy = 239.5;
   intrinsics.width_px = 640;
   intrinsics.height_px = 480;
-  const fs::path video = fs::path(::testing::TempDir()) / ("board_" + std::to_string(::getpid()) + ".avi");
+  const testing::ScratchFolder folder;
+  const fs::path video = folder / "board.avi";
   cv::VideoWriter writer(video.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10, cv::Size(640, 480), false);
   ASSERT_TRUE(writer.isOpened());
   std::vector<Eigen::Vector2d> first_corner_px;
@@ -164,7 +165,6 @@ TEST(BoardDetection, ReadsEveryNthFrameOfAVideoAndNamesTheMisses) {
   FrameReadOptions options;
   options.video_step = 3;
   const CameraBoardViews views = DetectBoardInFrames(video, "video_cam", Pose2SimBoard(), options);
-  fs::remove(video);
   ASSERT_EQ(views.frame_names.size(), 2u);  // frames 0 and 3
   EXPECT_EQ(views.frame_names[1], "frame 000003");
   ASSERT_TRUE(views.detections[0]);

@@ -3,8 +3,6 @@
 #include <fstream>
 #include <random>
 
-#include <unistd.h>
-
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -18,6 +16,7 @@
 #include "model/body_state.h"
 #include "model/pose_io.h"
 #include "../model/test_models.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -148,12 +147,8 @@ TEST(MaskNoiseTest, LevelZeroIsExactAndNoiseGrowsWithLevel) {
 
 class RenderSequenceTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    folder_ = fs::temp_directory_path() / ("mocap_render_test_" + std::to_string(::getpid()));
-    fs::remove_all(folder_);
-  }
-  void TearDown() override { fs::remove_all(folder_); }
-  fs::path folder_;
+  const testing::ScratchFolder scratch_;
+  const fs::path folder_ = scratch_.Path();
 };
 
 TEST_F(RenderSequenceTest, WritesTheSequenceLayoutWithGroundTruth) {

@@ -2,26 +2,17 @@
 #pragma once
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "tests/scratch_folder.h"
+
 namespace mocap::testing {
 
 class TestFolderTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    folder_ = std::filesystem::temp_directory_path() /
-              ("mocap_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-               std::to_string(::getpid()));
-    std::filesystem::remove_all(folder_);
-    std::filesystem::create_directories(folder_);
-  }
-  void TearDown() override { std::filesystem::remove_all(folder_); }
-
   // Writes `text` to folder_/relative (creating its folders) and returns the path.
   std::filesystem::path Write(const std::string& relative, const std::string& text) const {
     const std::filesystem::path path = folder_ / relative;
@@ -30,7 +21,9 @@ class TestFolderTest : public ::testing::Test {
     return path;
   }
 
-  std::filesystem::path folder_;
+  // Made before the test body, removed after TearDown (see ScratchFolder).
+  const ScratchFolder scratch_;
+  const std::filesystem::path folder_ = scratch_.Path();
 };
 
 }  // namespace mocap::testing

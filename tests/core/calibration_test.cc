@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -22,22 +23,8 @@ using ::testing::HasSubstr;
 
 const char kQualisysPath[] = MOCAP_SOURCE_DIR "/data/pose2sim/calibration/Calib_qualisys.toml";
 
-// A fresh folder for this test case's files, unique per process and test.
-std::filesystem::path TestFolder() {
-  const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = std::string("mocap_calibration_test_") + info->test_suite_name() + "_" +
-                     info->name() + "_" + std::to_string(std::random_device{}());
-  for (char& character : name) {
-    if (character == '/') character = '_';
-  }
-  const std::filesystem::path folder = std::filesystem::temp_directory_path() / name;
-  std::filesystem::remove_all(folder);
-  std::filesystem::create_directories(folder);
-  return folder;
-}
-
 // Writes `text` to `folder/file_name` and returns the path.
-std::filesystem::path WriteText(const std::filesystem::path& folder, const std::string& file_name,
+std::filesystem::path WriteText(const testing::ScratchFolder& folder, const std::string& file_name,
                                 const std::string& text) {
   const std::filesystem::path path = folder / file_name;
   std::ofstream(path) << text;
@@ -108,7 +95,7 @@ TEST(CalibrationTest, ReadsThePose2SimQualisysFile) {
 }
 
 TEST(CalibrationTest, WriteThenReadIsExact) {
-  const std::filesystem::path folder = TestFolder();
+  const testing::ScratchFolder folder;
   const Calibration original = ReadCalibrationToml(kQualisysPath);
   const std::filesystem::path path = folder / "calibration.toml";
   WriteCalibrationToml(original, path);
@@ -127,7 +114,6 @@ TEST(CalibrationTest, WriteThenReadIsExact) {
   EXPECT_THAT(text, HasSubstr("rotation = [ 1.6882754799999993, 1.0483220499999997, "
                               "-0.41955852000000016]\n"));
   EXPECT_THAT(text, HasSubstr("[metadata]\nadjusted = false\nerror = 0.0\n"));
-  std::filesystem::remove_all(folder);
 }
 
 TEST(CalibrationTest, RandomDoublesRoundTripExactly) {
@@ -163,7 +149,7 @@ TEST(CalibrationTest, RandomDoublesRoundTripExactly) {
         Eigen::Vector3d(any_magnitude(), any_magnitude(), any_magnitude()));
     calibration.cameras.push_back(camera);
   }
-  const std::filesystem::path folder = TestFolder();
+  const testing::ScratchFolder folder;
   const std::filesystem::path path = folder / "random.toml";
   WriteCalibrationToml(calibration, path);
   Calibration read_back = ReadCalibrationToml(path);
@@ -176,7 +162,6 @@ TEST(CalibrationTest, RandomDoublesRoundTripExactly) {
     read_back.cameras[i].section.clear();
   }
   ExpectIdentical(calibration, read_back);
-  std::filesystem::remove_all(folder);
 }
 
 TEST(CalibrationTest, ChangedPoseIsWrittenFromTheQuaternion) {
@@ -184,7 +169,7 @@ TEST(CalibrationTest, ChangedPoseIsWrittenFromTheQuaternion) {
   // A pose changed after reading (e.g. by bundle adjustment) without touching the stored vector.
   const Eigen::Vector3d new_axis_angle_rad(0.1, -0.2, 0.3);
   calibration.cameras[1].cam_from_world.rotation = AxisAngleToQuaternion(new_axis_angle_rad);
-  const std::filesystem::path folder = TestFolder();
+  const testing::ScratchFolder folder;
   const std::filesystem::path path = folder / "changed.toml";
   WriteCalibrationToml(calibration, path);
   const Calibration read_back = ReadCalibrationToml(path);
@@ -193,7 +178,6 @@ TEST(CalibrationTest, ChangedPoseIsWrittenFromTheQuaternion) {
   // The unchanged cameras still round-trip exactly.
   EXPECT_EQ(read_back.cameras[0].cam_from_world_axis_angle_rad,
             calibration.cameras[0].cam_from_world_axis_angle_rad);
-  std::filesystem::remove_all(folder);
 }
 
 // A valid camera section; tests replace or remove one line of it.
@@ -223,7 +207,7 @@ TEST(CalibrationTest, AcceptsIntegersFiveCoefficientsAndExtraMetadata) {
   text = ReplaceLine(text, "fisheye", "");
   text += CameraSection("cam_7", "cam_b");
   text += "[metadata]\nadjusted = true\nerror = 0.25\nwritten_by = \"anipose\"\n";
-  const std::filesystem::path folder = TestFolder();
+  const testing::ScratchFolder folder;
   const Calibration calibration = ReadCalibrationToml(WriteText(folder, "integers.toml", text));
   ASSERT_EQ(calibration.cameras.size(), 2u);
   const Camera& camera = calibration.cameras[0];
@@ -244,19 +228,17 @@ TEST(CalibrationTest, AcceptsIntegersFiveCoefficientsAndExtraMetadata) {
               AllOf(HasSubstr("[left]\n"), HasSubstr("[cam_7]\n"),
                     HasSubstr("distortions = [ 0.1, 0.01, 0.0, 0.0, -0.002]\n")));
   ExpectIdentical(calibration, ReadCalibrationToml(path));
-  std::filesystem::remove_all(folder);
 }
 
 TEST(CalibrationTest, SectionsKeepFileOrder) {
   const std::string text = CameraSection("cam_10", "ten") + CameraSection("cam_02", "two") +
                            CameraSection("alpha", "alpha");
-  const std::filesystem::path folder = TestFolder();
+  const testing::ScratchFolder folder;
   const Calibration calibration = ReadCalibrationToml(WriteText(folder, "order.toml", text));
   ASSERT_EQ(calibration.cameras.size(), 3u);
   EXPECT_EQ(calibration.cameras[0].name, "ten");
   EXPECT_EQ(calibration.cameras[1].name, "two");
   EXPECT_EQ(calibration.cameras[2].name, "alpha");
-  std::filesystem::remove_all(folder);
 }
 
 TEST(CalibrationTest, WriteRejectsAnInvalidCalibration) {
@@ -278,7 +260,7 @@ TEST(CalibrationTest, MissingFileIsAnInputError) {
 
 // A tracker reading a rig with one broken camera leaves that camera out and says why.
 TEST(CalibrationTest, LenientReadLeavesOutABrokenCameraAndSaysWhy) {
-  const std::filesystem::path folder = TestFolder();
+  const testing::ScratchFolder folder;
   const std::string broken =
       ReplaceLine(CameraSection("cam_02", "cam02"), "translation", "translation = [nan, 0.0, 1.0]");
   const std::filesystem::path path =
@@ -301,7 +283,6 @@ TEST(CalibrationTest, LenientReadLeavesOutABrokenCameraAndSaysWhy) {
   } catch (const InputError& error) {
     EXPECT_THAT(error.what(), AllOf(HasSubstr("all_broken.toml"), HasSubstr("no usable camera"), HasSubstr("finite")));
   }
-  std::filesystem::remove_all(folder);
 }
 
 // One malformed file and the words its error message must contain (besides the file name).
@@ -405,7 +386,7 @@ class CalibrationBadInputTest : public ::testing::TestWithParam<BadInput> {};
 
 TEST_P(CalibrationBadInputTest, ThrowsInputErrorNamingFileAndKey) {
   const BadInput& bad_input = GetParam();
-  const std::filesystem::path folder = TestFolder();
+  const testing::ScratchFolder folder;
   const std::string file_name = "bad_" + bad_input.test_name + ".toml";
   const std::filesystem::path path = WriteText(folder, file_name, bad_input.text);
   try {
@@ -417,7 +398,6 @@ TEST_P(CalibrationBadInputTest, ThrowsInputErrorNamingFileAndKey) {
       EXPECT_THAT(error.what(), HasSubstr(expected));
     }
   }
-  std::filesystem::remove_all(folder);
 }
 
 INSTANTIATE_TEST_SUITE_P(Malformed, CalibrationBadInputTest, ::testing::ValuesIn(BadInputs()),

@@ -3,21 +3,15 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path TestDir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_file_util_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 TEST(FileUtilTest, WritesAtomicallyAndReadsBack) {
-  const fs::path dir = TestDir("write");
+  const testing::ScratchFolder dir;
   const fs::path path = dir / "sub" / "out.txt";
   WriteFileAtomically(path, "first");
   WriteFileAtomically(path, "second version");
@@ -29,7 +23,7 @@ TEST(FileUtilTest, WritesAtomicallyAndReadsBack) {
 }
 
 TEST(FileUtilTest, FailedWriteLeavesTheOldFile) {
-  const fs::path dir = TestDir("fail");
+  const testing::ScratchFolder dir;
   const fs::path path = dir / "out.txt";
   WriteFileAtomically(path, "kept");
   // A folder in place of the parent makes the write fail; a folder as target makes rename fail.

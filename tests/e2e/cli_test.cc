@@ -1,6 +1,5 @@
 // End-to-end runs of the `mocap` binary as a user would run it.
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -19,6 +18,7 @@
 #include "core/calibration.h"
 #include "core/file_util.h"
 #include "model/mesh_io.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -43,12 +43,6 @@ RunResult RunMocap(const std::string& arguments) {
   return result;
 }
 
-fs::path TestDir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_e2e_" + name);
-  fs::remove_all(dir);
-  return dir;
-}
-
 TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
   const RunResult help = RunMocap("--help");
   EXPECT_EQ(help.exit_code, 0);
@@ -65,7 +59,8 @@ TEST(CliTest, HelpListsEveryCommandAndEachHasAnExample) {
 }
 
 TEST(CliTest, DemoWritesAPosedBodyStandingOnTheFloor) {
-  const fs::path out = TestDir("demo");
+  const testing::ScratchFolder folder;
+  const fs::path out = folder / "demo";
   const RunResult demo = RunMocap("demo --out " + out.string());
   ASSERT_EQ(demo.exit_code, 0) << demo.output;
   for (const char* file : {"rest.ply", "posed.ply", "posed.obj", "pose.json", "model.mbm", "config.json"}) {
@@ -87,7 +82,8 @@ TEST(CliTest, DemoWritesAPosedBodyStandingOnTheFloor) {
 }
 
 TEST(CliTest, ScanCorpusFromTheShippedAssets) {
-  const fs::path dir = TestDir("corpus");
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "corpus";
   const std::string corpus = (dir / "corpus").string();
   const RunResult synth = RunMocap("synth-scans --out " + corpus + " --subjects 3 --scans 5 --multi-pose-subjects 1");
   ASSERT_EQ(synth.exit_code, 0) << synth.output;
@@ -131,7 +127,8 @@ TEST(CliTest, ScanCorpusFromTheShippedAssets) {
 // The young average gender targets are empty: a woman and a man differ through the ethnic
 // targets, which the commands start at MakeHuman's default mix (a third each).
 TEST(CliTest, MakeHumanSubjectGenderShapesTheBody) {
-  const fs::path dir = TestDir("makehuman_gender");
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "makehuman_gender";
   const auto subject = [&dir](const std::string& name, const std::string& options) {
     const fs::path path = dir / (name + ".ply");
     const RunResult run = RunMocap("makehuman-subject " + options + " --out " + path.string());
@@ -152,7 +149,8 @@ TEST(CliTest, MakeHumanSubjectGenderShapesTheBody) {
 }
 
 TEST(CliTest, RetargetWritesFramesThatPoseMeshReads) {
-  const fs::path dir = TestDir("retarget");
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "retarget";
   const std::string clip = std::string(MOCAP_SOURCE_DIR) + "/data/motion/cmu/131_01_start_walk_stop.bvh";
   const RunResult run = RunMocap("retarget " + clip + " --out " + dir.string() + " --fps 10 --sheet " +
                                  (dir / "sheet.png").string());
@@ -172,7 +170,8 @@ TEST(CliTest, RetargetWritesFramesThatPoseMeshReads) {
 
 // Render a small sequence, turn its ground truth into a track, and score it: the oracle scores 0.
 TEST(CliTest, RenderedGroundTruthAsATrackScoresZero) {
-  const fs::path dir = TestDir("render_eval");
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "render_eval";
   const fs::path sequence = dir / "seq";
   const RunResult render = RunMocap("render --out " + sequence.string() +
                                     " --ring 3 --image-width 90 --image-height 160 --frames 8 --mask-noise 1 --sheet " +
@@ -231,7 +230,8 @@ TEST(CliTest, RenderedGroundTruthAsATrackScoresZero) {
 }
 
 TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
-  const fs::path dir = TestDir("bad");
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "bad";
   fs::create_directories(dir);
   const RunResult missing_pose = RunMocap("demo --out " + (dir / "o").string() + " --pose " + (dir / "nope.json").string());
   EXPECT_EQ(missing_pose.exit_code, 2);
@@ -291,7 +291,8 @@ TEST(CliTest, BadInputIsNamedAndExitsNonZero) {
 // export-mjcf writes a MuJoCo model of the mean subject (or one from a JSON file) and nothing
 // on bad input.
 TEST(CliTest, ExportMjcfWritesTheSubjectAndNamesBadInput) {
-  const fs::path dir = TestDir("mjcf");
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "mjcf";
   fs::create_directories(dir);
   const RunResult mean = RunMocap("export-mjcf --out " + (dir / "mean.xml").string() + " --floor");
   ASSERT_EQ(mean.exit_code, 0) << mean.output;
@@ -328,7 +329,8 @@ TEST(CliTest, ExportMjcfWritesTheSubjectAndNamesBadInput) {
 
 // Capture commands: a device that does not exist, a sequence without frames, masks that exist.
 TEST(CliTest, CaptureCommandsNameWhatIsMissing) {
-  const fs::path dir = TestDir("capture");
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "capture";
   fs::create_directories(dir / "seq");
   const RunResult no_device = RunMocap("record --device /dev/no_such_camera --out " + (dir / "rec").string());
   EXPECT_EQ(no_device.exit_code, 2);
@@ -351,7 +353,8 @@ TEST(CliTest, CaptureCommandsNameWhatIsMissing) {
 
 // The shipped real recording: silhouettes of its first frames from video, with the sheet.
 TEST(CliTest, SilhouettesOfTheShippedRecording) {
-  const fs::path dir = TestDir("p2s");
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "p2s";
   const RunResult run = RunMocap("silhouettes " + (fs::path(MOCAP_SOURCE_DIR) / "data" / "pose2sim" / "balancing").string() +
                                  " --out " + (dir / "masks").string() + " --frames 12 --working-scale 0.25");
   ASSERT_EQ(run.exit_code, 0) << run.output;
@@ -370,7 +373,8 @@ TEST(CliTest, SilhouettesOfTheShippedRecording) {
 }
 
 TEST(CliTest, CalibConvertWritesTheLaboratoryTomlAndNothingOnBadInput) {
-  const fs::path dir = TestDir("calib");
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "calib";
   fs::create_directories(dir);
   const fs::path calibration = fs::path(MOCAP_SOURCE_DIR) / "data" / "pose2sim" / "calibration";
   const RunResult convert = RunMocap("calib convert --pose2sim-distortion " + (calibration / "Calib.qca.txt").string() +
@@ -455,7 +459,8 @@ Calibration WriteBoardViews(const fs::path& dir, const BoardSpec& board = BoardS
 }
 
 TEST(CliTest, CalibrateRecoversARenderedRigFromAFloorBoardOrSurveyedPoints) {
-  const fs::path dir = TestDir("calibrate_" + std::to_string(::getpid()));
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "calibrate";
   const Calibration truth = WriteBoardViews(dir);
   const std::string common = "calibrate --initial " + (dir / "truth.toml").string() + " --extrinsics " +
                              (dir / "views").string() + " --floor-frame frame_00.png";
@@ -520,7 +525,8 @@ TEST(CliTest, CalibrateRecoversARenderedRigFromAFloorBoardOrSurveyedPoints) {
 }
 
 TEST(CliTest, CalibrateRecoversARenderedRigFromACharucoBoard) {
-  const fs::path dir = TestDir("calibrate_charuco_" + std::to_string(::getpid()));
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "calibrate_charuco";
   // 4 x 7 inner corners of 120 mm: the markers need about 3 px a bit, which 60 mm squares do not
   // give at 2.5 m in these 640 x 480 views (the floor board is then not found).
   const std::string board = "charuco:5x8:0.12:0.09:DICT_4X4_50";
@@ -545,7 +551,8 @@ TEST(CliTest, CalibrateRecoversARenderedRigFromACharucoBoard) {
 }
 
 TEST(CliTest, CalibrateRefusesACameraWithoutTheBoardAndMixedImageSizes) {
-  const fs::path dir = TestDir("calibrate_bad_" + std::to_string(::getpid()));
+  const testing::ScratchFolder folder;
+  const fs::path dir = folder / "calibrate_bad";
   WriteBoardViews(dir);
   const std::string common = "calibrate --initial " + (dir / "truth.toml").string() + " --extrinsics " +
                              (dir / "views").string() + " --floor-frame frame_00.png";

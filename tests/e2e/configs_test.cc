@@ -13,6 +13,7 @@
 #include "tracking/physics_options.h"
 #include "tracking/tracker_options.h"
 #include "tests/model/test_models.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -57,7 +58,7 @@ TEST(ConfigsTest, EveryConfigLoads) {
 
 // The physics config is read strictly: an unknown key or a bad value names the file and key.
 TEST(ConfigsTest, PhysicsConfigRejectsUnknownKeysAndBadValues) {
-  const fs::path folder = fs::temp_directory_path() / "mocap_configs_test_physics";
+  const testing::ScratchFolder folder;
   const auto message_of = [&folder](const std::string& text) { return LoadError(folder / "physics.json", text, ReadPhysicsOptions); };
   const std::string unknown = message_of(R"({"inertia": {"density": 1000}})");
   EXPECT_NE(unknown.find("physics.json"), std::string::npos) << unknown;
@@ -70,13 +71,12 @@ TEST(ConfigsTest, PhysicsConfigRejectsUnknownKeysAndBadValues) {
   EXPECT_NE(message_of(R"({"contacts": {"release_speed_m_s": 0.1}})").find("release_speed_m_s"), std::string::npos);
   EXPECT_NE(message_of(R"({"contacts": {"difference_frames": 0}})").find("difference_frames"), std::string::npos);
   EXPECT_NE(message_of(R"({"contact": {}})").find("'contact'"), std::string::npos);
-  fs::remove_all(folder);
 }
 
 // The tracker config is read strictly too: an unknown key, a value of the wrong type or out of
 // range names the file and the key.
 TEST(ConfigsTest, TrackerConfigRejectsUnknownKeysAndBadValues) {
-  const fs::path folder = fs::temp_directory_path() / "mocap_configs_test_tracker";
+  const testing::ScratchFolder folder;
   const auto message_of = [&folder](const std::string& text) { return LoadError(folder / "tracker.json", text, ReadTrackerOptions); };
   const std::string unknown = message_of(R"({"arm_abduction_rad": [0.25]})");
   EXPECT_NE(unknown.find("tracker.json"), std::string::npos) << unknown;
@@ -93,7 +93,6 @@ TEST(ConfigsTest, TrackerConfigRejectsUnknownKeysAndBadValues) {
   EXPECT_EQ(message_of(R"({"arm_abductions_rad": [0.25, 1.0], "twist_prior_weight": 0})"), "");
   EXPECT_EQ(message_of(R"({"recheck_cost_ratio": 1.3, "recheck_frames": 5})"), "");
   EXPECT_EQ(message_of(R"({"trust_region_radius": 1e4, "model_points_per_bone": 0})"), "");
-  fs::remove_all(folder);
 }
 
 // What a run records of its physics settings (summary.json) is the whole config: every section
@@ -116,12 +115,10 @@ TEST(ConfigsTest, PhysicsSettingsAsRecordedReadBackTheSame) {
   changed.refine.window_frames += 1;
   changed.refine.joint_torque_units = !changed.refine.joint_torque_units;
   changed.refine.max_iterations += 1;
-  const fs::path folder = fs::temp_directory_path() / "mocap_configs_test_recorded";
-  fs::create_directories(folder);
+  const testing::ScratchFolder folder;
   std::ofstream(folder / "physics.json") << PhysicsOptionsJson(changed).dump(1);
   EXPECT_EQ(PhysicsOptionsJson(ReadPhysicsOptions(folder / "physics.json")), PhysicsOptionsJson(changed));
   EXPECT_NE(PhysicsOptionsJson(changed), recorded);
-  fs::remove_all(folder);
 }
 
 }  // namespace

@@ -2,7 +2,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <map>
@@ -14,6 +13,7 @@
 #include "core/file_util.h"
 #include "model/joint_names.h"
 #include "tests/model/test_models.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -28,14 +28,10 @@ const fs::path kStartHopStop = kCmuDir / "131_03_start_hop_stop.bvh";
 
 constexpr double kRadiansPerDegree = M_PI / 180.0;
 
-fs::path TestFile(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_bvh_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
-}
-
+// `text` written to a file `name` and read back.
 BvhMotion ReadText(const std::string& name, const std::string& text) {
-  const fs::path path = TestFile(name);
+  const testing::ScratchFolder folder("text");
+  const fs::path path = folder / name;
   WriteFileAtomically(path, text);
   return ReadBvh(path);
 }
@@ -141,10 +137,11 @@ TEST(BvhTest, ReadsCmu3dsMaxFilesWithMixedLineEndingsAndChannelOrders) {
 }
 
 TEST(BvhTest, WriteThenReadGivesTheSameMotion) {
+  const testing::ScratchFolder folder;
   for (const fs::path& path : {kWalk, kStartWalkStop, kStartHopStop}) {
     SCOPED_TRACE(path.filename().string());
     const BvhMotion motion = ReadBvh(path);
-    const fs::path copy = TestFile("copy_" + path.filename().string());
+    const fs::path copy = folder / ("copy_" + path.filename().string());
     WriteBvh(motion, copy);
     const BvhMotion read_back = ReadBvh(copy);
     ExpectSameHierarchy(motion, read_back);
@@ -549,7 +546,8 @@ std::string WithLine(int line, const std::string& replacement) {
 }
 
 std::string ReadError(const std::string& text) {
-  const fs::path path = TestFile("bad.bvh");
+  const testing::ScratchFolder folder("text");
+  const fs::path path = folder / "bad.bvh";
   WriteFileAtomically(path, text);
   try {
     ReadBvh(path);
@@ -623,10 +621,11 @@ TEST(BvhTest, MalformedFilesNameFileLineAndExpectation) {
     EXPECT_THAT(ReadError(test_case.text), HasSubstr(test_case.message));
   }
   // A file that cannot be read names itself too.
+  const testing::ScratchFolder folder;
   EXPECT_THROW(
       {
         try {
-          ReadBvh(TestFile("missing.bvh"));
+          ReadBvh(folder / "missing.bvh");
         } catch (const InputError& error) {
           EXPECT_THAT(error.what(), HasSubstr("missing.bvh"));
           throw;
@@ -641,8 +640,9 @@ TEST(BvhTest, BrokenMotionsAreContractErrors) {
   EXPECT_THROW(BvhToString(motion), std::invalid_argument);
   motion.values = Eigen::MatrixXd::Zero(1, 1);
   motion.frame_time_s = 0;
-  EXPECT_THROW(WriteBvh(motion, TestFile("never.bvh")), std::invalid_argument);
-  EXPECT_FALSE(fs::exists(TestFile("never.bvh")));
+  const testing::ScratchFolder folder;
+  EXPECT_THROW(WriteBvh(motion, folder / "never.bvh"), std::invalid_argument);
+  EXPECT_FALSE(fs::exists(folder / "never.bvh"));
   motion.frame_time_s = 0.01;
   motion.joints[0].parent = 0;
   EXPECT_THROW(CheckBvhMotion(motion), std::invalid_argument);

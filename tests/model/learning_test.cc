@@ -4,12 +4,12 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include "core/error.h"
 #include "core/file_util.h"
 #include "model/mesh_io.h"
 #include "model/model_io.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -22,19 +22,12 @@ const MakeHumanAssets& Assets() {
   return assets;
 }
 
-// The corpus lives for the test process and is removed when it exits.
-struct RemovedAtExit {
-  fs::path folder;
-  ~RemovedAtExit() {
-    std::error_code ignored;
-    fs::remove_all(folder, ignored);
-  }
-};
-
+// The corpus is written once per test program, which removes its folder when it ends; the
+// folder is named after the test that first asks for it.
 fs::path SmallCorpus() {
-  static const RemovedAtExit corpus{[] {
-    const fs::path out = fs::path(::testing::TempDir()) / ("mocap_learning_corpus_" + std::to_string(::getpid()));
-    fs::remove_all(out);
+  static const testing::ScratchFolder folder("corpus");
+  static const fs::path corpus = [] {
+    const fs::path out = folder / "corpus";
     const std::vector<ScanPose> poses = LoadScanPoses(
         {kData / "makehuman" / "poses" / "standing02.bvh"},
         {kData / "motion" / "cmu" / "12_03_walk.bvh", kData / "motion" / "cmu" / "131_03_start_hop_stop.bvh"}, 4);
@@ -46,8 +39,8 @@ fs::path SmallCorpus() {
     options.seed = 5;
     WriteScanCorpus(Assets(), poses, options, out, false);
     return out;
-  }()};
-  return corpus.folder;
+  }();
+  return corpus;
 }
 
 TEST(LearningTest, LearnedModelBeatsItsStartAndFitsHeldOutSubjects) {
@@ -131,14 +124,13 @@ TEST(LearningTest, ShippedModelsShapeBasisHasNoSpikes) {
 }
 
 TEST(LearningTest, BadCorporaAreRejectedBeforeLearning) {
-  const fs::path folder = fs::path(::testing::TempDir()) / ("mocap_learning_bad_" + std::to_string(::getpid()));
-  fs::remove_all(folder);
-  fs::copy(SmallCorpus(), folder, fs::copy_options::recursive);
+  const testing::ScratchFolder folder;
+  fs::copy(SmallCorpus(), folder.Path(), fs::copy_options::recursive);
   LearningOptions options;
   options.num_shape_components = 10;  // 10 subjects cannot give 10 components
   try {
     LearningReport report;
-    LearnBodyModel(ReadScanCorpusIndex(folder), MakeHumanLearningRig(Assets()), options, &report);
+    LearnBodyModel(ReadScanCorpusIndex(folder.Path()), MakeHumanLearningRig(Assets()), options, &report);
     FAIL();
   } catch (const InputError& error) {
     EXPECT_THAT(error.what(), ::testing::HasSubstr("cannot give 10 shape components"));
@@ -151,13 +143,13 @@ TEST(LearningTest, BadCorporaAreRejectedBeforeLearning) {
   options.num_shape_components = 2;
   try {
     LearningReport report;
-    LearnBodyModel(ReadScanCorpusIndex(folder), MakeHumanLearningRig(Assets()), options, &report);
+    LearnBodyModel(ReadScanCorpusIndex(folder.Path()), MakeHumanLearningRig(Assets()), options, &report);
     FAIL();
   } catch (const InputError& error) {
     EXPECT_THAT(error.what(), ::testing::HasSubstr("s003/p000.ply: 10 vertices"));
   }
   fs::remove(folder / "s003" / "p000.ply");
-  EXPECT_THROW(ReadScanCorpusIndex(folder), InputError);  // a listed scan is missing
+  EXPECT_THROW(ReadScanCorpusIndex(folder.Path()), InputError);  // a listed scan is missing
 }
 
 }  // namespace

@@ -4,12 +4,12 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include "core/error.h"
 #include "core/file_util.h"
 #include "model/body_state.h"
 #include "model/makehuman_subject.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -132,8 +132,7 @@ TEST(MakeHumanTest, SubjectModelReproducesTheSubjectAtRest) {
 }
 
 TEST(MakeHumanTest, MalformedFilesNameFileAndLine) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_makehuman_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const testing::ScratchFolder dir;
   WriteFileAtomically(dir / "bad.target", "# comment\n10 0.1 0.2 0.3\n11 0.1 zero 0.3\n");
   try {
     ReadMorphTarget(dir / "bad.target");

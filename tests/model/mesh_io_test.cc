@@ -2,21 +2,15 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
 
 namespace fs = std::filesystem;
-
-fs::path TestFile(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_mesh_io_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
-}
 
 // A cube of quads with an off-centre position, so that rounding and order show.
 Mesh Cube() {
@@ -35,7 +29,8 @@ class MeshFormatTest : public ::testing::TestWithParam<std::pair<std::string, do
 TEST_P(MeshFormatTest, RoundTripKeepsVerticesOrderAndFaces) {
   const auto& [extension, tolerance_m] = GetParam();
   const Mesh mesh = Cube();
-  const fs::path path = TestFile("cube" + extension);
+  const testing::ScratchFolder folder;
+  const fs::path path = folder / ("cube" + extension);
   WriteMesh(mesh, path);
   const Mesh loaded = ReadMesh(path);
   ASSERT_EQ(loaded.vertices.cols(), 8);
@@ -50,9 +45,10 @@ INSTANTIATE_TEST_SUITE_P(Formats, MeshFormatTest,
                                            std::make_pair(std::string(".ply"), 1.2e-7)));
 
 TEST(MeshIoTest, BadFilesNameThePath) {
-  EXPECT_THROW(ReadMesh(TestFile("absent.ply")), InputError);
-  EXPECT_THROW(WriteMesh(Cube(), TestFile("cube.xyz")), InputError);
-  const fs::path garbage = TestFile("garbage.off");
+  const testing::ScratchFolder folder;
+  EXPECT_THROW(ReadMesh(folder / "absent.ply"), InputError);
+  EXPECT_THROW(WriteMesh(Cube(), folder / "cube.xyz"), InputError);
+  const fs::path garbage = folder / "garbage.off";
   WriteFileAtomically(garbage, "OFF\nthis is not a mesh\n");
   try {
     ReadMesh(garbage);

@@ -4,11 +4,11 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "tests/scratch_folder.h"
 #include "tests/model/test_models.h"
 
 namespace mocap {
@@ -16,12 +16,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-
-fs::path TestFile(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_model_io_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
-}
 
 std::string ReadError(const fs::path& path) {
   try {
@@ -34,7 +28,8 @@ std::string ReadError(const fs::path& path) {
 
 TEST(ModelIoTest, RoundTripIsExact) {
   const BodyModel& model = testing::SmallBody();
-  const fs::path path = TestFile("round_trip.mbm");
+  const testing::ScratchFolder folder;
+  const fs::path path = folder / "round_trip.mbm";
   WriteBodyModel(model, path);
   const BodyModel loaded = ReadBodyModel(path);
   const BodyModelData& a = model.Data();
@@ -61,31 +56,32 @@ TEST(ModelIoTest, RoundTripIsExact) {
 }
 
 TEST(ModelIoTest, DamagedFilesGiveClearErrors) {
-  const fs::path good = TestFile("good.mbm");
+  const testing::ScratchFolder folder;
+  const fs::path good = folder / "good.mbm";
   WriteBodyModel(testing::SmallBody(), good);
   const std::string bytes = ReadFileToString(good);
 
-  const fs::path truncated = TestFile("truncated.mbm");
+  const fs::path truncated = folder / "truncated.mbm";
   WriteFileAtomically(truncated, bytes.substr(0, bytes.size() / 2));
   EXPECT_THAT(ReadError(truncated), HasSubstr("truncated.mbm: truncated"));
 
   std::string flipped = bytes;
   flipped[bytes.size() / 2] = static_cast<char>(flipped[bytes.size() / 2] ^ 0x10);
-  const fs::path corrupt = TestFile("corrupt.mbm");
+  const fs::path corrupt = folder / "corrupt.mbm";
   WriteFileAtomically(corrupt, flipped);
   EXPECT_THAT(ReadError(corrupt), HasSubstr("corrupt.mbm: corrupt (checksum mismatch)"));
 
   std::string future = bytes;
   future[8] = 9;  // format version 9
-  const fs::path version = TestFile("version.mbm");
+  const fs::path version = folder / "version.mbm";
   WriteFileAtomically(version, future);
   EXPECT_THAT(ReadError(version), HasSubstr("format version 9, this build reads version 1"));
 
-  const fs::path other = TestFile("other.mbm");
+  const fs::path other = folder / "other.mbm";
   WriteFileAtomically(other, "ply\nformat ascii 1.0\n");
   EXPECT_THAT(ReadError(other), HasSubstr("other.mbm: not a mocap body model file"));
 
-  EXPECT_THAT(ReadError(TestFile("missing.mbm")), HasSubstr("missing.mbm: cannot open"));
+  EXPECT_THAT(ReadError(folder / "missing.mbm"), HasSubstr("missing.mbm: cannot open"));
 }
 
 // Re-encodes a model file with one payload field changed, with a valid header and checksum
@@ -104,20 +100,21 @@ std::string WithField(const std::string& file_bytes, const std::string& key, con
 }
 
 TEST(ModelIoTest, ContentsFailingTheModelChecksAreRejected) {
-  const fs::path good = TestFile("good2.mbm");
+  const testing::ScratchFolder folder;
+  const fs::path good = folder / "good2.mbm";
   WriteBodyModel(testing::SmallBody(), good);
   const std::string bytes = ReadFileToString(good);
   const BodyModelData& data = testing::SmallBody().Data();
 
   // The same file re-encoded reads back: the helper itself is sound.
-  const fs::path same = TestFile("same.mbm");
+  const fs::path same = folder / "same.mbm";
   WriteFileAtomically(same, WithField(bytes, "name", data.name));
   EXPECT_NO_THROW(ReadBodyModel(same));
 
   std::vector<float> weights = data.weight_values;
   weights[0] *= 0.5f;
   const auto* weight_bytes = reinterpret_cast<const uint8_t*>(weights.data());
-  const fs::path bad_weights = TestFile("bad_weights.mbm");
+  const fs::path bad_weights = folder / "bad_weights.mbm";
   WriteFileAtomically(bad_weights, WithField(bytes, "weight_values_f32",
                                              nlohmann::json::binary(std::vector<uint8_t>(
                                                  weight_bytes, weight_bytes + 4 * weights.size()))));
@@ -126,17 +123,17 @@ TEST(ModelIoTest, ContentsFailingTheModelChecksAreRejected) {
   std::vector<int32_t> bones = data.weight_bones;
   bones[3] = 99;
   const auto* bone_bytes = reinterpret_cast<const uint8_t*>(bones.data());
-  const fs::path bad_bones = TestFile("bad_bones.mbm");
+  const fs::path bad_bones = folder / "bad_bones.mbm";
   WriteFileAtomically(bad_bones, WithField(bytes, "weight_bones_i32",
                                            nlohmann::json::binary(std::vector<uint8_t>(
                                                bone_bytes, bone_bytes + 4 * bones.size()))));
   EXPECT_THAT(ReadError(bad_bones), HasSubstr("bone index 99 out of range"));
 
-  const fs::path short_array = TestFile("short.mbm");
+  const fs::path short_array = folder / "short.mbm";
   WriteFileAtomically(short_array, WithField(bytes, "mean_vertices_m", nlohmann::json::binary({1, 2, 3})));
   EXPECT_THAT(ReadError(short_array), HasSubstr("field 'mean_vertices_m' holds 3 bytes, expected"));
 
-  const fs::path missing = TestFile("missing_field.mbm");
+  const fs::path missing = folder / "missing_field.mbm";
   nlohmann::json payload = nlohmann::json::from_cbor(bytes.begin() + 32, bytes.end());
   WriteFileAtomically(missing, WithField(bytes, "num_bones", "thirty-one"));
   EXPECT_THAT(ReadError(missing), HasSubstr("field 'num_bones' is not an integer"));
@@ -146,12 +143,13 @@ TEST(ModelIoTest, ContentsFailingTheModelChecksAreRejected) {
 TEST(ModelIoTest, LengthComponentsRoundTrip) {
   BodyModelData data = testing::SmallBody().Data();
   data.length_components_m = Eigen::MatrixXd::Random(static_cast<Eigen::Index>(data.bone_names.size()), 3) * 0.05;
-  const fs::path path = TestFile("components.mbm");
+  const testing::ScratchFolder folder;
+  const fs::path path = folder / "components.mbm";
   WriteBodyModel(BodyModel(data), path);
   EXPECT_EQ(ReadBodyModel(path).LengthComponents(), data.length_components_m);
 
   const std::string bytes = ReadFileToString(path);
-  const fs::path short_array = TestFile("short_components.mbm");
+  const fs::path short_array = folder / "short_components.mbm";
   WriteFileAtomically(short_array, WithField(bytes, "length_components_m", nlohmann::json::binary({1, 2, 3})));
   EXPECT_THAT(ReadError(short_array), HasSubstr("short_components.mbm: field 'length_components_m' holds 3 bytes"));
 

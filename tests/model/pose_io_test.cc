@@ -2,11 +2,11 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "tests/scratch_folder.h"
 #include "tests/model/test_models.h"
 
 namespace mocap {
@@ -14,17 +14,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path TestFile(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_pose_io_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
-}
-
 TEST(PoseIoTest, FrameRoundTripsAndJointsAreBoneHeads) {
   const BodyModel& model = testing::SmallBody();
   std::mt19937 random(12);
   FramePose frame{12, 0.2, testing::RandomShape(model, &random), testing::RandomPose(model, &random)};
-  const fs::path path = TestFile("000012.json");
+  const testing::ScratchFolder folder;
+  const fs::path path = folder / "000012.json";
   WriteFramePose(model, frame, path);
   const FramePose loaded = ReadFramePose(model, path);
   EXPECT_EQ(loaded.frame, 12);
@@ -46,7 +41,8 @@ TEST(PoseIoTest, FrameRoundTripsAndJointsAreBoneHeads) {
 
 TEST(PoseIoTest, BadFramesNameFileAndKey) {
   const BodyModel& model = testing::SmallBody();
-  const fs::path path = TestFile("bad.json");
+  const testing::ScratchFolder folder;
+  const fs::path path = folder / "bad.json";
   WriteFileAtomically(path, R"({"joint_rotations": {"Tail": [0, 0, 0]}})");
   EXPECT_THROW(ReadFramePose(model, path), InputError);
   WriteFileAtomically(path, R"({"shape": [1, 2]})");

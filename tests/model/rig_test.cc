@@ -11,6 +11,7 @@
 #include "core/file_util.h"
 #include "model/skinning.h"
 #include "tests/model/test_models.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -125,7 +126,8 @@ TEST(RigTest, ParametersAndPosesConvertBothWays) {
 }
 
 std::string ConfigError(const std::string& text) {
-  const fs::path path = fs::path(::testing::TempDir()) / "mocap_bad_rig.json";
+  const testing::ScratchFolder folder("config");
+  const fs::path path = folder / "mocap_bad_rig.json";
   WriteFileAtomically(path, text);
   try {
     const RigConfig config = ReadRigConfig(path);

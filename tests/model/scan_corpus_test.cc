@@ -4,7 +4,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -12,6 +11,7 @@
 #include "model/dual_quaternion_skinning.h"
 #include "model/makehuman_subject.h"
 #include "model/mesh_io.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -31,12 +31,6 @@ const std::vector<ScanPose>& Poses() {
   return poses;
 }
 
-fs::path TestDir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("mocap_corpus_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
-
 ScanCorpusOptions SmallOptions(double noise_mm) {
   ScanCorpusOptions options;
   options.num_subjects = 5;
@@ -48,7 +42,8 @@ ScanCorpusOptions SmallOptions(double noise_mm) {
 }
 
 TEST(ScanCorpusTest, WritesTheDesignLayoutWithGroundTruth) {
-  const fs::path out = TestDir("layout");
+  const testing::ScratchFolder folder;
+  const fs::path out = folder / "layout";
   const ScanCorpusReport report = WriteScanCorpus(Assets(), Poses(), SmallOptions(0), out, false);
   EXPECT_EQ(report.num_scans, 10);
   EXPECT_EQ(report.num_multi_pose_subjects, 2);
@@ -89,7 +84,8 @@ TEST(ScanCorpusTest, WritesTheDesignLayoutWithGroundTruth) {
 }
 
 TEST(ScanCorpusTest, NoiseHasTheRequestedSpreadAndSeedsRepeat) {
-  const fs::path clean = TestDir("clean"), noisy = TestDir("noisy"), again = TestDir("again");
+  const testing::ScratchFolder folder;
+  const fs::path clean = folder / "clean", noisy = folder / "noisy", again = folder / "again";
   WriteScanCorpus(Assets(), Poses(), SmallOptions(0), clean, false);
   WriteScanCorpus(Assets(), Poses(), SmallOptions(1.0), noisy, false);
   WriteScanCorpus(Assets(), Poses(), SmallOptions(1.0), again, false);
@@ -104,7 +100,8 @@ TEST(ScanCorpusTest, NoiseHasTheRequestedSpreadAndSeedsRepeat) {
 }
 
 TEST(ScanCorpusTest, ExistingOutputIsKeptUnlessReplaced) {
-  const fs::path out = TestDir("existing");
+  const testing::ScratchFolder folder;
+  const fs::path out = folder / "existing";
   fs::create_directories(out);
   WriteFileAtomically(out / "keep.txt", "mine");
   EXPECT_THROW(WriteScanCorpus(Assets(), Poses(), SmallOptions(0), out, false), InputError);
@@ -114,7 +111,7 @@ TEST(ScanCorpusTest, ExistingOutputIsKeptUnlessReplaced) {
   EXPECT_TRUE(fs::exists(out / "index.json"));
   // No temporary folders are left beside it.
   for (const auto& entry : fs::directory_iterator(out.parent_path())) {
-    EXPECT_EQ(entry.path().filename().string().find(".mocap_corpus_existing.partial"), std::string::npos);
+    EXPECT_EQ(entry.path().filename().string().find(".existing.partial"), std::string::npos);
   }
 }
 
@@ -122,7 +119,8 @@ TEST(ScanCorpusTest, RejectsImpossiblePlans) {
   ScanCorpusOptions options = SmallOptions(0);
   options.num_scans = 4;  // 3 singles + 2 multi-pose subjects need at least 7
   EXPECT_FALSE(options.Check());
-  EXPECT_THROW(WriteScanCorpus(Assets(), Poses(), options, TestDir("bad"), false), InputError);
+  const testing::ScratchFolder folder;
+  EXPECT_THROW(WriteScanCorpus(Assets(), Poses(), options, folder / "bad", false), InputError);
 }
 
 // Posed from CMU clips, the cmu_mb bones keep their rest lengths: each default-rig bone follows

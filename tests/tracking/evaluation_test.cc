@@ -5,11 +5,11 @@
 #include <random>
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 
 #include "core/error.h"
+#include "tests/scratch_folder.h"
 
 namespace mocap {
 namespace {
@@ -177,25 +177,23 @@ TEST(EvaluationTest, ATrackWithEveryFrameLostSaysSo) {
 }
 
 TEST(EvaluationTest, ReadsTrackFilesAndNamesABadOne) {
-  const fs::path folder = fs::temp_directory_path() / ("mocap_eval_test_" + std::to_string(::getpid()));
-  fs::remove_all(folder);
+  const testing::ScratchFolder folder;
   fs::create_directories(folder / "poses");
   std::ofstream(folder / "poses" / "000000.json")
       << R"({"frame": 0, "joints": {"Hips": [0, 0, 1]}, "bone_lengths": {"Spine": 0.31}, "fit": {"status": "ok"}})";
   std::ofstream(folder / "poses" / "000001.json") << R"({"frame": 1, "fit": {"status": "no silhouette"}})";
-  const Track track = ReadTrack(folder);
+  const Track track = ReadTrack(folder.Path());
   ASSERT_EQ(track.frames.size(), 2u);
   EXPECT_NEAR(track.frames.at(0).joints_m.at("Hips").z(), 1.0, 0);
   EXPECT_EQ(track.frames.at(1).status, "no silhouette");
   std::ofstream(folder / "poses" / "000002.json") << R"({"frame": 2, "joints": {"Hips": [0, "x", 1]}})";
   try {
-    ReadTrack(folder);
+    ReadTrack(folder.Path());
     FAIL() << "expected an InputError";
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("000002.json"), std::string::npos) << error.what();
     EXPECT_NE(std::string(error.what()).find("joints.Hips"), std::string::npos) << error.what();
   }
-  fs::remove_all(folder);
 }
 
 }  // namespace

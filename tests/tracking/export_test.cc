@@ -11,7 +11,6 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <tiny_gltf.h>
-#include <unistd.h>
 
 #include "capture/camera_rig.h"
 #include "capture/sequence.h"
@@ -23,6 +22,7 @@
 #include "model/model_io.h"
 #include "model/pose_io.h"
 #include "model/retarget.h"
+#include "tests/scratch_folder.h"
 #include "tracking/export_bvh.h"
 #include "tracking/export_gltf.h"
 #include "tracking/export_track.h"
@@ -55,21 +55,14 @@ struct TestTrack {
   std::vector<Pose> sequence_poses;  // every frame from 0, for rendering the sequence
 };
 
-// Removes the track folder when the test program ends.
-struct FolderRemover {
-  fs::path folder;
-  ~FolderRemover() {
-    std::error_code ignored;
-    fs::remove_all(folder, ignored);
-  }
-};
-
 const TestTrack& WalkTrack() {
+  // Written once per test program, which removes the folder when it ends (the tests add their
+  // exports to it); the folder is named after the test that first asks for it.
+  static const testing::ScratchFolder folder("walk_track");
   static const TestTrack track = [] {
     const BodyModel& model = DefaultModel();
     TestTrack result;
-    result.folder = fs::temp_directory_path() / ("mocap_export_test_" + std::to_string(::getpid()));
-    fs::remove_all(result.folder);
+    result.folder = folder.Path();
     result.shape = BodyShape::Mean(model);
     result.shape.bone_lengths_m *= 1.04;
     const RetargetedClip clip =
@@ -97,7 +90,6 @@ const TestTrack& WalkTrack() {
     WriteFileAtomically(result.folder / "summary.json", summary.dump(1));
     return result;
   }();
-  static const FolderRemover remover{track.folder};
   return track;
 }
 

@@ -8,10 +8,10 @@
 #include <random>
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "tests/scratch_folder.h"
 #include "tests/tracking/physics_test_body.h"
 
 namespace mocap {
@@ -30,19 +30,14 @@ struct DataDeleter {
   void operator()(mjData* data) const { mj_deleteData(data); }
 };
 
-fs::path TempFolder() {
-  const fs::path folder = fs::temp_directory_path() / ("mocap_mjcf_test_" + std::to_string(getpid()));
-  fs::create_directories(folder);
-  return folder;
-}
-
 std::unique_ptr<mjModel, ModelDeleter> LoadMjcf(const std::string& xml, const MjcfOptions& options) {
-  const fs::path path = TempFolder() / (options.name + ".xml");
+  // Tagged: a test may hold a folder of its own meanwhile.
+  const testing::ScratchFolder folder("load");
+  const fs::path path = folder / (options.name + ".xml");
   WriteFileAtomically(path, xml);
   char error[1000] = "";
   std::unique_ptr<mjModel, ModelDeleter> model(mj_loadXML(path.c_str(), nullptr, error, sizeof(error)));
   EXPECT_NE(model, nullptr) << error;
-  fs::remove(path);
   return model;
 }
 
@@ -150,7 +145,7 @@ TEST(MjcfExportTest, WrittenRestPoseStandsOnTheFloor) {
 }
 
 TEST(MjcfExportTest, ReadsSubjectShapeAndRejectsBadFiles) {
-  const fs::path folder = TempFolder();
+  const testing::ScratchFolder folder;
   const fs::path good = folder / "summary.json", bad = folder / "bad.json", empty = folder / "empty.json";
   WriteFileAtomically(good, R"({"fps": 30, "bone_lengths": {"LeftLeg": 0.5}, "frames_failed": []})");
   WriteFileAtomically(bad, R"({"bone_lengths": {"Tail": 0.5}})");
@@ -165,7 +160,6 @@ TEST(MjcfExportTest, ReadsSubjectShapeAndRejectsBadFiles) {
     EXPECT_NE(std::string(error.what()).find("bad.json"), std::string::npos) << error.what();
   }
   EXPECT_THROW(ReadSubjectShape(DefaultModel(), empty), InputError);
-  fs::remove_all(folder);
 }
 
 }  // namespace

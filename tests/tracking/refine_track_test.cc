@@ -14,6 +14,7 @@
 #include "core/file_util.h"
 #include "model/pose_io.h"
 #include "model/retarget.h"
+#include "tests/scratch_folder.h"
 #include "tests/tracking/physics_test_body.h"
 #include "tracking/export_track.h"
 
@@ -50,7 +51,6 @@ fs::path WriteNoisyWalkTrack(const fs::path& folder) {
   const BodyModel& model = DefaultModel();
   const BodyShape shape = BodyShape::Mean(model);
   const RetargetedClip clip = RetargetClipFile((kSource / "data" / "motion" / "cmu" / "12_03_walk.bvh").string(), model, shape, kFps);
-  fs::remove_all(folder);
   fs::create_directories(folder / "poses");
   std::mt19937 random(3);
   std::normal_distribution<double> rotation(0, 0.03), translation(0, 0.005);
@@ -69,7 +69,7 @@ fs::path WriteNoisyWalkTrack(const fs::path& folder) {
 // and their fit kept), the lost one as it was; the summary keeps the input's and records every
 // physics setting.
 TEST(RefineTrackTest, RefinesEveryOkRunAndCopiesTheRest) {
-  const fs::path root = fs::temp_directory_path() / "mocap_refine_track_test";
+  const testing::ScratchFolder root;
   const fs::path input = WriteNoisyWalkTrack(root / "track"), output = root / "refined";
   const PhysicsOptions options = ReadPhysicsOptions(kSource / "configs" / "physics.json");
   const RefineTrackStats stats = RefineTrack(DefaultModel(), FreeRig(), input, output, options, Eigen::Vector3d::UnitZ());
@@ -105,11 +105,10 @@ TEST(RefineTrackTest, RefinesEveryOkRunAndCopiesTheRest) {
   EXPECT_EQ(refinement.at("frames_refined"), kFrames - 1);
   EXPECT_EQ(refinement.at("settings"), PhysicsOptionsJson(options));
   EXPECT_EQ(refinement.at("lag_frames"), options.refine.window_frames - 1);
-  fs::remove_all(root);
 }
 
 TEST(RefineTrackTest, BadInputNamesTheFile) {
-  const fs::path root = fs::temp_directory_path() / "mocap_refine_track_bad_test";
+  const testing::ScratchFolder root;
   const fs::path input = WriteNoisyWalkTrack(root / "track");
   PhysicsOptions options = ReadPhysicsOptions(kSource / "configs" / "physics.json");
   const auto message_of = [&](const PhysicsOptions& physics) -> std::string {
@@ -127,7 +126,6 @@ TEST(RefineTrackTest, BadInputNamesTheFile) {
   std::ofstream(broken) << "{\"frame\": 5, \"pose\": ";
   EXPECT_NE(message_of(options).find(broken.filename().string()), std::string::npos) << message_of(options);
   EXPECT_FALSE(fs::exists(root / "refined" / "summary.json"));
-  fs::remove_all(root);
 }
 
 }  // namespace

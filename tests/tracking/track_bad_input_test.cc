@@ -8,11 +8,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <unistd.h>
 
 #include "capture/sequence.h"
 #include "core/calibration.h"
 #include "core/file_util.h"
+#include "tests/scratch_folder.h"
 #include "tests/tracking/default_model.h"
 #include "tests/tracking/rendered_walk.h"
 #include "tracking/evaluation.h"
@@ -41,8 +41,7 @@ int CountProblems(const nlohmann::json& problems, const std::string& camera, con
 // calibrated, one camera's calibration section with a NaN, one camera's masks missing for two
 // frames, and a frame where the person is gone from every view.
 TEST(TrackBadInputTest, SurvivesAndRecordsEachProblem) {
-  const fs::path folder = fs::temp_directory_path() / ("mocap_track_bad_input_test_" + std::to_string(::getpid()));
-  fs::remove_all(folder);
+  const testing::ScratchFolder folder;
   const fs::path sequence = folder / "seq";
   testing::RenderRingWalk(sequence, 10, 8);
 
@@ -101,7 +100,6 @@ TEST(TrackBadInputTest, SurvivesAndRecordsEachProblem) {
   std::printf("bad input: %d frames scored, MPJPE %.1f mm\n", evaluation.scored_frames, evaluation.mpjpe_mm);
   EXPECT_EQ(evaluation.scored_frames, 7);
   EXPECT_LT(evaluation.mpjpe_mm, 45.0);
-  fs::remove_all(folder);
 }
 
 }  // namespace

@@ -9,10 +9,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
-#include <unistd.h>
 
 #include "capture/frame_source.h"
 #include "capture/sequence.h"
+#include "tests/scratch_folder.h"
 #include "tests/tracking/default_model.h"
 #include "tests/tracking/rendered_walk.h"
 #include "tracking/evaluation.h"
@@ -24,8 +24,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(TrackLiveTest, TracksCamerasFromTheirFramesWithTheEmptySceneFirst) {
-  const fs::path folder = fs::temp_directory_path() / ("mocap_track_live_test_" + std::to_string(::getpid()));
-  fs::remove_all(folder);
+  const testing::ScratchFolder folder;
   const fs::path sequence = folder / "seq";
   testing::RenderRingWalk(sequence, 10, 8);
 
@@ -86,14 +85,12 @@ TEST(TrackLiveTest, TracksCamerasFromTheirFramesWithTheEmptySceneFirst) {
               evaluation.mpjpe_mm, evaluation.bone_length_error_mm);
   EXPECT_EQ(evaluation.scored_frames, 8);
   EXPECT_LT(evaluation.mpjpe_mm, 45.0);
-  fs::remove_all(folder);
 }
 
 // Plates taken in other light than the frames (20 % darker) with a box in the scene since: the
 // plates alone make the whole image foreground, and the first frames' median matches them.
 TEST(TrackLiveTest, MatchesPlatesToTheFirstFrames) {
-  const fs::path folder = fs::temp_directory_path() / ("mocap_track_live_plates_test_" + std::to_string(::getpid()));
-  fs::remove_all(folder);
+  const testing::ScratchFolder folder;
   const fs::path sequence = folder / "seq";
   testing::RenderRingWalk(sequence, 10, 8);
   const auto track = [&](int temporal_frames, const std::string& name) {
@@ -136,7 +133,6 @@ TEST(TrackLiveTest, MatchesPlatesToTheFirstFrames) {
   // The plates alone, for contrast: the scene's light differs from theirs everywhere, and every
   // frame is lost.
   EXPECT_EQ(track(0, "plates_alone").tracked, 0);
-  fs::remove_all(folder);
 }
 
 // Live groups are numbered by their capture time: a group the tracker was too slow to take

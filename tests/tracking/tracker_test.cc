@@ -13,7 +13,6 @@
 #include <ceres/cubic_interpolation.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 #include <opencv2/imgproc.hpp>
 
 #include "capture/camera_rig.h"
@@ -27,6 +26,7 @@
 #include "tracking/evaluation.h"
 #include "tracking/physics_options.h"
 #include "tracking/silhouette_terms.h"
+#include "tests/scratch_folder.h"
 #include "tests/tracking/default_model.h"
 #include "tests/tracking/rendered_walk.h"
 
@@ -257,8 +257,7 @@ TEST(TrackerTest, StrideSwingsOneThighForwardAndTheOtherBack) {
 // benchmark's male Pose2Sim walk, 230 mm over its first 15 frames, 71 mm with them.
 TEST(TrackerTest, FindsAWalkerInMidStrideFacingTheWayTheyWalk) {
   const BodyModel& model = DefaultModel();
-  const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_stride_test_" + std::to_string(::getpid()));
-  fs::remove_all(folder);
+  const testing::ScratchFolder folder;
   RenderRingWalk(folder / "seq", 40, 1, 4, 1.08);
   TrackerOptions options = FastTrackerOptions();
   options.window_frames = 1;
@@ -269,7 +268,6 @@ TEST(TrackerTest, FindsAWalkerInMidStrideFacingTheWayTheyWalk) {
   const Evaluation evaluation = Evaluate(ReadGroundTruth(folder / "seq"), ReadTrack(folder / "track"), {});
   std::printf("walker found in mid-stride: MPJPE %.1f mm\n", evaluation.mpjpe_mm);
   EXPECT_LT(evaluation.mpjpe_mm, 60.0);
-  fs::remove_all(folder);
 }
 
 // The initial window follows a heading in each quarter turn from the first frame's best that has a
@@ -277,8 +275,7 @@ TEST(TrackerTest, FindsAWalkerInMidStrideFacingTheWayTheyWalk) {
 // summary.json says so.
 TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
   const BodyModel& model = DefaultModel();
-  const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_window_test_" + std::to_string(::getpid()));
-  fs::remove_all(folder);
+  const testing::ScratchFolder folder;
   RenderRingWalk(folder / "seq", 40, 3, 4, 1.08);
   TrackerOptions options = FastTrackerOptions();
   options.window_frames = 3;
@@ -322,7 +319,6 @@ TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
   // one facing away), so no spacing between them is asserted.
   EXPECT_TRUE(std::any_of(facings.begin(), facings.end(),
                           [&](const Eigen::Vector3d& f) { return f.dot(chosen_facing) < -std::cos(M_PI / 4); }));
-  fs::remove_all(folder);
 }
 
 // The first frame's search, the window's hypotheses, the body fit and the window's refits run
@@ -332,8 +328,7 @@ TEST(TrackerTest, WindowTriesAHeadingPerQuarterTurnAndKeepsTheCheapest) {
 // (`--preload`).
 TEST(TrackerTest, TracksTheSameOnOneThreadAndOnTwo) {
   const BodyModel& model = DefaultModel();
-  const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_threads_test_" + std::to_string(::getpid()));
-  fs::remove_all(folder);
+  const testing::ScratchFolder folder;
   RenderRingWalk(folder / "seq", 40, 5, 4, 1.08);
   TrackerOptions options = FastTrackerOptions();
   options.window_frames = 3;
@@ -366,7 +361,6 @@ TEST(TrackerTest, TracksTheSameOnOneThreadAndOnTwo) {
       }
     }
   }
-  fs::remove_all(folder);
 }
 
 // The model points cover the body evenly and keep a share on every bone. Every 16th vertex of
@@ -766,8 +760,7 @@ TEST(SilhouetteViewTest, LookupSkipsOnlyWhereTheInterpolationIsZero) {
 
 TEST(TrackerTest, FollowsARenderedWalkFromTheSilhouettesAlone) {
   const BodyModel& model = DefaultModel();
-  const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_test_" + std::to_string(::getpid()));
-  fs::remove_all(folder);
+  const testing::ScratchFolder folder;
   RenderRingWalk(folder / "seq", 10, 8);
   const TrackerOptions options = FastTrackerOptions();
   TrackJob job;
@@ -788,15 +781,13 @@ TEST(TrackerTest, FollowsARenderedWalkFromTheSilhouettesAlone) {
   const std::string method = ReadJsonFile(folder / "track" / "summary.json").at("body_estimation").at("method");
   ASSERT_GT(model.LengthComponents().cols(), 0);
   EXPECT_NE(method.find("proportion prior"), std::string::npos) << method;
-  fs::remove_all(folder);
 }
 
 // `mocap track --physics` end to end: the frames are refined over a window before they are
 // written, each says so, the contacts are there, and the track stays on the walk.
 TEST(TrackerTest, TracksWithThePhysicsRefinement) {
   const BodyModel& model = DefaultModel();
-  const fs::path folder = fs::temp_directory_path() / ("mocap_tracker_physics_test_" + std::to_string(::getpid()));
-  fs::remove_all(folder);
+  const testing::ScratchFolder folder;
   RenderRingWalk(folder / "seq", 10, 8);
   PhysicsOptions physics = ReadPhysicsOptions(kSource / "configs" / "physics.json");
   ASSERT_GT(physics.refine.window_frames, 0) << "the shipped config refines";
@@ -826,7 +817,6 @@ TEST(TrackerTest, TracksWithThePhysicsRefinement) {
               evaluation.jitter_track);
   EXPECT_EQ(evaluation.scored_frames, 8);
   EXPECT_LT(evaluation.mpjpe_mm, 45.0);
-  fs::remove_all(folder);
 }
 
 }  // namespace
