@@ -94,8 +94,9 @@ class ChainPriorResidual : public ceres::CostFunction {
 };
 
 // The length prior with moves along the model's length components: for group g,
-// r_g = w_g (ℓ_g − ℓ0_g − U_g c), and r_j = w_c c_j for each score, over the body block and the
-// score block c (U: the components averaged over each group's bones, G x k).
+// r_g = w_g (ℓ_g − ℓ̄_g − U_g c), and r_j = w_c c_j for each score, over the body block and the
+// score block c (ℓ̄: the model's mean lengths, U: the components, each averaged over the group's
+// bones, G x k).
 class ProportionPriorResidual : public ceres::CostFunction {
  public:
   ProportionPriorResidual(Eigen::VectorXd start, Eigen::VectorXd weights, Eigen::MatrixXd components, double score_weight,
@@ -208,6 +209,15 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
       group_components.row(g) += model.LengthComponents().row(bone).head(num_scores) / static_cast<double>(groups[g].size());
     }
   }
+  // The prior's centre is the model's mean, not the start: the start is the mean scaled to the
+  // person's size, with the mean's proportions, and a size reached along the components comes
+  // with the subjects' (a tall man's legs and forearms longer, his head and lower back not as
+  // much; measured on the benchmark's MakeHuman man, thigh 36 mm short with the start as centre,
+  // 25 with the mean).
+  Eigen::VectorXd mean_lengths = Eigen::VectorXd::Zero(num_groups);
+  for (int g = 0; g < num_groups; ++g) {
+    for (int bone : groups[g]) mean_lengths[g] += model.MeanBoneLengths()[bone] / static_cast<double>(groups[g].size());
+  }
   const Eigen::VectorXd length_weights = prior_weights.head(num_groups);
   if (num_scores > 0) prior_weights.head(num_groups).setZero();
   Eigen::VectorXd scores = Eigen::VectorXd::Zero(num_scores);
@@ -283,7 +293,7 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
       if (problem.NumResidualBlocks() == 0) break;
       problem.AddResidualBlock(new PriorResidual(start_body, prior_weights), nullptr, body.data());
       if (num_scores > 0) {
-        problem.AddResidualBlock(new ProportionPriorResidual(start_body.head(num_groups), length_weights, group_components,
+        problem.AddResidualBlock(new ProportionPriorResidual(mean_lengths, length_weights, group_components,
                                                              options.body_proportion_prior_weight, n),
                                  nullptr, body.data(), scores.data());
       }

@@ -6,10 +6,11 @@
 // Left and right bones share one length (a person's limbs differ by millimetres, far below what
 // silhouettes resolve), and weak priors keep every length near its starting value and β near 0
 // (in units of the training subjects' spread), so bones the silhouettes barely see (fingers)
-// stay where they were. Where the model holds its subjects' length components, a length may
-// also move along them (size and proportions as people differ) at a small cost per standard
-// deviation (TrackerOptions::body_proportion_prior_weight): a start that is the mean body scaled
-// has the mean's proportions, and a short woman's or a tall man's differ from them.
+// stay where they were. Where the model holds its subjects' length components, the lengths are
+// held instead near the model's mean moved along them (size and proportions as people differ),
+// at a small cost per standard deviation (TrackerOptions::body_proportion_prior_weight): a start
+// that is the mean body scaled has the mean's proportions, and a short woman's or a tall man's
+// differ from them.
 #pragma once
 
 #include <vector>

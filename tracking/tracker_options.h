@@ -98,9 +98,10 @@ struct TrackerOptions {
   // relative changes (body_fitter.h).
   double body_chain_prior_weight = 30.0;
   // With a model that holds its subjects' length components (BodyModelData::length_components_m),
-  // the length prior holds each length near its start plus a move along those components (the
-  // subjects' size and proportions), whose scores cost this weight per standard deviation: the
-  // silhouettes can then change a person's proportions the way people differ. 0: the plain prior.
+  // the length prior holds each length near the model's mean plus a move along those components
+  // (the subjects' size and proportions), whose scores cost this weight per standard deviation:
+  // the silhouettes can then change a person's size and proportions the way people differ.
+  // 0: the plain prior (each length near its start).
   double body_proportion_prior_weight = 1.0;
   // Every this many tracked frames, an arm is also refitted from hanging at the side, and kept
   // there when that costs less (Tracker::TryArmsLowered): the left and the right in turn for frames

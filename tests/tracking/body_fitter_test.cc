@@ -156,10 +156,11 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
 // The proportion prior (TrackerOptions::body_proportion_prior_weight) on a small person whose
 // proportions differ from the mean's (the mean moved along the model's first two length
 // components), fitted from the mean scaled 8 % larger than her: the tracker's scale search
-// measured the benchmark's small woman 8 % large. The fit moves along the components (their
-// span holds the move) and ends nearer the truth than its start, and not farther than with the
-// plain prior (measured 2026-12-21: 21.9 mm at the start, 18.7 with, 19.3 without, mean over the
-// bones the silhouettes see; 2026-12-22, the model points spread over the body: 13.3 and 17.9).
+// measured the benchmark's small woman 8 % large. The fit's lengths are the mean moved along the
+// components (their span holds the difference) and end nearer the truth than the start and
+// than with the plain prior (measured 2026-12-21: 21.9 mm at the start, 18.7 with, 19.3 without,
+// mean over the bones the silhouettes see; 2026-12-22, the model points spread over the body:
+// 13.3 and 17.9; 2026-12-24, the prior centred on the mean instead of the start: 10.0 and 17.9).
 // It does not undo the silhouette terms' pull towards larger bodies (the test above): started at her size, the same fit grew her legs and arms by 1–3 cm (20.4 mm
 // with, 16.2 without). The benchmark measures what it does on whole sequences (README).
 TEST(BodyFitterTest, LengthComponentsShapeTheFitsMove) {
@@ -175,11 +176,11 @@ TEST(BodyFitterTest, LengthComponentsShapeTheFitsMove) {
   options.model_points = 500;
   std::vector<std::vector<SilhouetteView>> views;
   const std::vector<BodyFitFrame> frames = WalkFrames(truth, options, &views);
-  // The share of the fit's move (lengths) that lies in the components' span.
+  // The share of the fit's lengths off the mean that lies in the components' span.
   const Eigen::HouseholderQR<Eigen::MatrixXd> qr(components);
   const Eigen::MatrixXd basis = qr.householderQ() * Eigen::MatrixXd::Identity(components.rows(), components.cols());
   const auto in_span = [&](const BodyShape& fit) {
-    const Eigen::VectorXd move = fit.bone_lengths_m - start.bone_lengths_m;
+    const Eigen::VectorXd move = fit.bone_lengths_m - mean;
     return (basis * (basis.transpose() * move)).norm() / move.norm();
   };
   const std::vector<const char*> seen = {"LeftUpLeg", "LeftLeg", "LowerBack", "Spine", "Spine1", "LeftArm", "LeftForeArm"};
@@ -191,12 +192,12 @@ TEST(BodyFitterTest, LengthComponentsShapeTheFitsMove) {
   const BodyShape with = FitBody(model, DefaultRig(), start, frames, options).shape;
   options.body_proportion_prior_weight = 0;
   const BodyShape without = FitBody(model, DefaultRig(), start, frames, options).shape;
-  std::printf("move in the components' span: %.2f with the proportion prior, %.2f without; length error "
+  std::printf("lengths off the mean in the components' span: %.2f with the proportion prior, %.2f without; length error "
               "%.1f mm at the start, %.1f with, %.1f without\n",
               in_span(with), in_span(without), 1000 * error(start), 1000 * error(with), 1000 * error(without));
   EXPECT_GT(in_span(with), 0.97);
   EXPECT_LT(error(with), 0.9 * error(start));
-  EXPECT_LT(error(with), 1.02 * error(without));
+  EXPECT_LT(error(with), 0.65 * error(without));
 }
 
 }  // namespace
