@@ -99,9 +99,9 @@ class ChainPriorResidual : public ceres::CostFunction {
 // bones, G x k).
 class ProportionPriorResidual : public ceres::CostFunction {
  public:
-  ProportionPriorResidual(Eigen::VectorXd start, Eigen::VectorXd weights, Eigen::MatrixXd components, double score_weight,
+  ProportionPriorResidual(Eigen::VectorXd centre, Eigen::VectorXd weights, Eigen::MatrixXd components, double score_weight,
                           int num_parameters)
-      : start_(std::move(start)), weights_(std::move(weights)), components_(std::move(components)), score_weight_(score_weight) {
+      : centre_(std::move(centre)), weights_(std::move(weights)), components_(std::move(components)), score_weight_(score_weight) {
     set_num_residuals(static_cast<int>(components_.rows() + components_.cols()));
     mutable_parameter_block_sizes()->push_back(num_parameters);
     mutable_parameter_block_sizes()->push_back(static_cast<int>(components_.cols()));
@@ -111,7 +111,7 @@ class ProportionPriorResidual : public ceres::CostFunction {
     const int n = parameter_block_sizes()[0];
     const Eigen::Map<const Eigen::VectorXd> body(parameters[0], groups), c(parameters[1], scores);
     Eigen::Map<Eigen::VectorXd> r(residuals, groups + scores);
-    r.head(groups) = weights_.cwiseProduct(body - start_ - components_ * c);
+    r.head(groups) = weights_.cwiseProduct(body - centre_ - components_ * c);
     r.tail(scores) = score_weight_ * c;
     if (jacobians != nullptr && jacobians[0] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jacobian(jacobians[0], groups + scores, n);
@@ -127,7 +127,7 @@ class ProportionPriorResidual : public ceres::CostFunction {
   }
 
  private:
-  Eigen::VectorXd start_, weights_;
+  Eigen::VectorXd centre_, weights_;
   Eigen::MatrixXd components_;
   double score_weight_;
 };
