@@ -92,7 +92,7 @@ struct TrackerOptions {
   // weight per relative change) and β near 0 (per training-subject standard deviation).
   int body_frames = 5;
   int body_rounds = 2;
-  double body_length_prior_weight = 100.0;
+  double body_length_prior_weight = 200.0;
   double body_shape_prior_weight = 3.0;
   // And neighbouring bones change length together: weight per unit difference of their
   // relative changes (body_fitter.h).

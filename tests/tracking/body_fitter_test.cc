@@ -111,7 +111,8 @@ std::vector<BodyFitFrame> WalkFrames(const BodyShape& truth, const TrackerOption
 // than the mean body's, so the terms themselves carry a bias this test will show shrinking when
 // it is found. The shipped proportion prior, which lengthens the trunk and arms with the legs,
 // held such a body near typical proportions while the points were every 16th vertex (mean error
-// 19.6 mm, no better than the start); with the points spread it comes to 9.0 mm.
+// 19.6 mm, no better than the start); with the points spread it comes to 9.0 mm (10.4, and the
+// plain prior 16.3, with the length prior's weight 200 of 2026-12-24).
 TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
   const BodyModel& model = DefaultModel();
   const Rig& rig = DefaultRig();
@@ -160,7 +161,8 @@ TEST(BodyFitterTest, RecoversBoneLengthsFromSilhouettesOfAFewFrames) {
 // components (their span holds the difference) and end nearer the truth than the start and
 // than with the plain prior (measured 2026-12-21: 21.9 mm at the start, 18.7 with, 19.3 without,
 // mean over the bones the silhouettes see; 2026-12-22, the model points spread over the body:
-// 13.3 and 17.9; 2026-12-24, the prior centred on the mean instead of the start: 10.0 and 17.9).
+// 13.3 and 17.9; 2026-12-24, the prior centred on the mean instead of the start: 10.0 and 17.9;
+// with the length prior's weight 200 instead of 100: 10.1 and 20.1).
 // It does not undo the silhouette terms' pull towards larger bodies (the test above): started at her size, the same fit grew her legs and arms by 1–3 cm (20.4 mm
 // with, 16.2 without). The benchmark measures what it does on whole sequences (README).
 TEST(BodyFitterTest, LengthComponentsShapeTheFitsMove) {
