@@ -180,9 +180,14 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
   const int n = num_groups + model.NumShapeComponents();
   Eigen::VectorXd body(n), start_body(n), prior_weights(n);
   // Priors: r = w (ℓ_g − ℓ0_g) / ℓ0_g for lengths, w β_k / σ_k for shape.
-  for (int g = 0; g < num_groups; ++g) {
+  // A per-bone length averaged over group g's bones.
+  const auto group_mean = [&groups](const Eigen::VectorXd& per_bone, int g) {
     double mean = 0;
-    for (int bone : groups[g]) mean += start.bone_lengths_m[bone] / static_cast<double>(groups[g].size());
+    for (int bone : groups[g]) mean += per_bone[bone] / static_cast<double>(groups[g].size());
+    return mean;
+  };
+  for (int g = 0; g < num_groups; ++g) {
+    const double mean = group_mean(start.bone_lengths_m, g);
     body[g] = start_body[g] = mean;
     prior_weights[g] = mean > 1e-6 ? options.body_length_prior_weight / mean : 0;
   }
@@ -214,10 +219,8 @@ BodyFitResult FitBody(const BodyModel& model, const Rig& rig, const BodyShape& s
   // with the subjects' (a tall man's legs and forearms longer, his head and lower back not as
   // much; measured on the benchmark's MakeHuman man, thigh 36 mm short with the start as centre,
   // 25 with the mean).
-  Eigen::VectorXd mean_lengths = Eigen::VectorXd::Zero(num_groups);
-  for (int g = 0; g < num_groups; ++g) {
-    for (int bone : groups[g]) mean_lengths[g] += model.MeanBoneLengths()[bone] / static_cast<double>(groups[g].size());
-  }
+  Eigen::VectorXd mean_lengths(num_groups);
+  for (int g = 0; g < num_groups; ++g) mean_lengths[g] = group_mean(model.MeanBoneLengths(), g);
   const Eigen::VectorXd length_weights = prior_weights.head(num_groups);
   if (num_scores > 0) prior_weights.head(num_groups).setZero();
   Eigen::VectorXd scores = Eigen::VectorXd::Zero(num_scores);
