@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
@@ -16,8 +17,19 @@ SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int co
   }
   mask_ = mask > 127;
   area_px_ = cv::countNonZero(mask_);
+  const int last_row = mask_.rows - 1, last_column = mask_.cols - 1;
+  reaches_border_ = cv::countNonZero(mask_.row(0)) + cv::countNonZero(mask_.row(last_row)) +
+                        cv::countNonZero(mask_.col(0)) + cv::countNonZero(mask_.col(last_column)) > 0;
   // Exact everywhere: the tracker's inside term follows the gradient from far away too.
-  distance_ = OutsideDistanceTransform(mask_, /*margin_px=*/-1);
+  if (reaches_border_) {
+    // The person goes on out of view, where the image says nothing: the distance is to wherever
+    // the person may be, the silhouette or anywhere beyond the image.
+    cv::Mat padded;
+    cv::copyMakeBorder(mask_, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(255));
+    distance_ = OutsideDistanceTransform(padded, /*margin_px=*/-1)(cv::Rect(1, 1, mask_.cols, mask_.rows)).clone();
+  } else {
+    distance_ = OutsideDistanceTransform(mask_, /*margin_px=*/-1);
+  }
   if (!distance_.isContinuous()) distance_ = distance_.clone();
   grid_ = std::make_unique<ceres::Grid2D<float, 1>>(distance_.ptr<float>(), 0, mask.rows, 0, mask.cols);
   // The bicubic lookup at (x, y) reads the 4 x 4 samples from (⌊x⌋ − 1, ⌊y⌋ − 1), the border
@@ -29,14 +41,20 @@ SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int co
   if (area_px_ == 0 || contour_samples <= 0) return;
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(mask_.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  // Where the silhouette runs along the image's border its outline is the image's edge, not the
+  // body's: those pixels are not samples of the body's outline.
+  const auto on_border = [&](const cv::Point& pixel) {
+    return pixel.x == 0 || pixel.y == 0 || pixel.x == last_column || pixel.y == last_row;
+  };
   size_t total = 0;
-  for (const auto& contour : contours) total += contour.size();
+  for (const auto& contour : contours) total += std::count_if(contour.begin(), contour.end(), std::not_fn(on_border));
   const double step = std::max(1.0, static_cast<double>(total) / contour_samples);
   double next = 0;
   size_t index = 0;
   for (const auto& contour : contours) {
     const int size = static_cast<int>(contour.size());
     for (int k = 0; k < size; ++k) {
+      if (on_border(contour[k])) continue;
       if (static_cast<double>(index++) >= next) {
         samples_.emplace_back(contour[k].x, contour[k].y);
         // The outline's normal from its tangent over a few pixels either side.
@@ -75,10 +93,11 @@ double SilhouetteView::OutsideDistance(double x, double y, double* d_dx, double*
     interpolator_->Evaluate(clamped_y, clamped_x, &value, &d_row, &d_column);  // the border repeated
   }
   // Inside the image the interpolated field's gradient (zero where it is clamped at 0); beyond
-  // it, the gradient of the distance to the border.
+  // it, the gradient of the distance to the border, unless the person may be there.
   double gx = clamped_x == x ? d_column : 0, gy = clamped_y == y ? d_row : 0;
   if (value < 0) value = 0, gx = clamped_x == x ? 0 : gx, gy = clamped_y == y ? 0 : gy;
-  const double ex = x - clamped_x, ey = y - clamped_y, beyond = ex == 0 && ey == 0 ? 0.0 : std::hypot(ex, ey);
+  const double ex = x - clamped_x, ey = y - clamped_y;
+  const double beyond = (ex == 0 && ey == 0) || reaches_border_ ? 0.0 : std::hypot(ex, ey);
   if (beyond > 0) {
     gx += ex / beyond;
     gy += ey / beyond;

@@ -728,6 +728,75 @@ TEST(SilhouetteViewTest, OutsideDistanceAndItsGradient) {
   }
 }
 
+// A silhouette the image's border cuts: the person goes on out of view. No contour samples lie
+// on the border (there the outline is the image's edge), and the distance is to wherever the
+// person may be: the silhouette, or anywhere beyond the image, where nothing is seen.
+TEST(SilhouetteViewTest, APersonCutByTheImagesBorderMayGoOnBeyondIt) {
+  const Camera camera = SmallCamera(100, 80);
+  cv::Mat mask(80, 100, CV_8U, cv::Scalar(0));
+  cv::rectangle(mask, cv::Point(0, 30), cv::Point(20, 59), cv::Scalar(255), cv::FILLED);  // cut by the left border
+  const SilhouetteView view(camera, mask, 30);
+  EXPECT_TRUE(view.ReachesBorder());
+  EXPECT_EQ(view.ContourSamples().size(), 30u);
+  for (const Eigen::Vector2d& sample : view.ContourSamples()) EXPECT_GT(sample.x(), 0) << sample.transpose();
+  EXPECT_NEAR(view.OutsideDistance(50, 45), 29, 1.0);  // to the silhouette
+  EXPECT_NEAR(view.OutsideDistance(60, 4), 5, 1.0);    // to the top border, nearer than the silhouette
+  EXPECT_LE(view.OutsideDistance(-25, 10), 1.0);       // beyond the image nothing costs
+  EXPECT_EQ(view.OutsideDistance(-25, 10), view.OutsideDistance(0, 10));
+  for (const Eigen::Vector2d& point : {Eigen::Vector2d(40.3, 45.6), Eigen::Vector2d(60.2, 20.7), Eigen::Vector2d(30.1, 70.4)}) {
+    double dx = 0, dy = 0;
+    view.OutsideDistance(point.x(), point.y(), &dx, &dy);
+    const double h = 1e-5;
+    EXPECT_NEAR(dx, (view.OutsideDistance(point.x() + h, point.y()) - view.OutsideDistance(point.x() - h, point.y())) / (2 * h), 1e-4)
+        << point.transpose();
+    EXPECT_NEAR(dy, (view.OutsideDistance(point.x(), point.y() + h) - view.OutsideDistance(point.x(), point.y() - h)) / (2 * h), 1e-4)
+        << point.transpose();
+    EXPECT_GT(std::hypot(dx, dy), 0.5) << point.transpose();
+  }
+  // A silhouette clear of the border keeps the person in view: the cost grows beyond the image.
+  cv::Mat inside(80, 100, CV_8U, cv::Scalar(0));
+  cv::rectangle(inside, cv::Point(1, 30), cv::Point(20, 59), cv::Scalar(255), cv::FILLED);
+  const SilhouetteView clear(camera, inside, 30);
+  EXPECT_FALSE(clear.ReachesBorder());
+  EXPECT_NEAR(clear.OutsideDistance(-25, 45), 26, 1e-6);
+}
+
+// A walker whose lower legs leave two of four views at the image's bottom edge, fitted from the
+// truth: the legs stay where they are, as well placed as when every view sees them whole. With
+// the view's edge a wall (the cost growing beyond it), the fit pulled the legs up into the cut
+// views: the feet 561 mm off, against 4.8 mm now and with the views whole (2026-12-24).
+TEST(PoseFitterTest, ALegCutByTheImagesBorderStaysWhereItIs) {
+  const BodyModel& model = DefaultModel();
+  const Rig& rig = DefaultRig();
+  const BodyShape shape = BodyShape::Mean(model);
+  const TrackerOptions options = FastTrackerOptions();
+  const Pose truth = Stride(model, StandingWithTheRightArmLowered(model, shape), "Left", 0.35);
+  const Eigen::Matrix3Xd joints = JointPositions(model, shape, truth);
+  const int left_knee = *model.Tree().Find("LeftLeg"), right_knee = *model.Tree().Find("RightLeg");
+  const int left_foot = *model.Tree().Find("LeftFoot"), right_foot = *model.Tree().Find("RightFoot");
+  const Calibration whole = testing::TestRing(4);
+  Calibration cut = whole;
+  for (const int c : {0, 1}) {  // each image ends at the higher knee
+    Camera& camera = cut.cameras[c];
+    const double knees = std::min(ProjectWorldPoint(camera, joints.col(left_knee)).y(), ProjectWorldPoint(camera, joints.col(right_knee)).y());
+    ASSERT_GT(knees, 100);
+    camera.intrinsics.height_px = static_cast<int>(knees);
+  }
+  const auto feet_error_mm = [&](const Calibration& calibration) {
+    const std::vector<SilhouetteView> views = testing::RenderedViews(model, shape, truth, calibration, options.contour_samples);
+    std::vector<const SilhouetteView*> pointers;
+    for (const SilhouetteView& view : views) pointers.push_back(&view);
+    const PoseFitter fitter(model, rig, shape, options);
+    const Eigen::VectorXd start = rig.FromPose(truth);
+    const PoseFitResult fit = fitter.Fit(pointers, start, start, 1.0, options.max_iterations);
+    const Eigen::Matrix3Xd fitted = JointPositions(model, shape, rig.ToPose(fit.parameters));
+    return 500 * ((fitted.col(left_foot) - joints.col(left_foot)).norm() + (fitted.col(right_foot) - joints.col(right_foot)).norm());
+  };
+  const double whole_mm = feet_error_mm(whole), cut_mm = feet_error_mm(cut);
+  std::printf("feet off the truth: %.1f mm with every view whole, %.1f mm with two cut at the knees\n", whole_mm, cut_mm);
+  EXPECT_LT(cut_mm, whole_mm + 5.0);
+}
+
 // A rendered walk seen by six cameras, tracked from nothing: the person is found and followed.
 // Inside the silhouette the lookup skips the interpolation where its 4 x 4 samples are all 0:
 // everywhere, on and beyond the image's border too, it gives exactly the interpolated value and
@@ -738,7 +807,10 @@ TEST(SilhouetteViewTest, LookupSkipsOnlyWhereTheInterpolationIsZero) {
   cv::circle(mask, cv::Point(30, 20), 12, cv::Scalar(255), cv::FILLED);
   cv::rectangle(mask, cv::Point(0, 0), cv::Point(9, 14), cv::Scalar(255), cv::FILLED);  // touches two borders
   const SilhouetteView view(camera, mask, 20);
-  const cv::Mat distance = OutsideDistanceTransform(mask > 127, -1);
+  // The silhouette reaches the border, so the field is the distance to it or to beyond the image.
+  cv::Mat padded;
+  cv::copyMakeBorder(mask > 127, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(255));
+  const cv::Mat distance = OutsideDistanceTransform(padded, -1)(cv::Rect(1, 1, mask.cols, mask.rows)).clone();
   const ceres::Grid2D<float, 1> grid(distance.ptr<float>(), 0, distance.rows, 0, distance.cols);
   const ceres::BiCubicInterpolator<ceres::Grid2D<float, 1>> interpolator(grid);
   int zero = 0;
