@@ -1,6 +1,6 @@
 // Where a clean silhouette fit's error comes from, joint by joint: a CMU clip on a body rendered
-// through the benchmark's six-camera ring (3.5 m, 540x960, exact masks at the tracker's working
-// scale), and for every sampled frame
+// through the benchmark's six-camera ring (3.5 m, 540x960) or a calibrated rig (exact masks at the
+// tracker's working scale), and for every sampled frame
 //   floor — the rig parameters closest to the true joints (tracking/joint_fit.h): what no fit
 //           with this rig and the true bone lengths can beat (hinges, limits, fixed fingers);
 //   fit   — the pose fit (tracking/pose_fitter.h) started from the floor (--start) with no temporal
@@ -14,6 +14,7 @@
 // subject's true bone lengths and the mean shape.
 //
 // Run: build/bench/fit_floor [--clip BVH] [--body makehuman --gender G --height H ...]
+//      [--calibration calibration.toml --scale S]
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -23,6 +24,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "capture/camera_rig.h"
+#include "core/calibration.h"
 #include "capture/mesh_render.h"
 #include "capture/sequence_render.h"
 #include "model/body_state.h"
@@ -48,6 +50,8 @@ struct Options {
   std::string clip = (fs::path(MOCAP_DATA_DIR) / "motion" / "cmu" / "12_03_walk.bvh").string();
   std::string config = (fs::path(MOCAP_CONFIG_DIR) / "tracker.json").string();
   std::string rig = (fs::path(MOCAP_CONFIG_DIR) / "rigs" / "cmu_mb.json").string();
+  std::string calibration;  // empty: the six-camera ring
+  double scale = 1.0;
   std::string body = "model";
   MakeHumanAttributes attributes;
   int first = 10;
@@ -56,6 +60,8 @@ struct Options {
   int iterations = 30;
   std::string start = "floor";
   bool fit_body = false;
+  std::string from_track;  // also fit from a track's poses (its frame k the k-th sampled)
+  int track_first = 10;     // the clip frame of the track's frame 0
 };
 
 // The exact masks of `mesh`, made at the ring's size and resized to the working size as
@@ -97,11 +103,17 @@ int Run(const Options& options) {
                              std::to_string(clip.poses.size()));
   }
   std::vector<Pose> poses(clip.poses.begin() + options.first, clip.poses.begin() + last + 1);
-  CentreMotion(Eigen::Vector2d::Zero(), &poses);
-  RingRigOptions ring;
-  ring.num_cameras = 6;
-  ring.radius_m = 3.5;
-  const Calibration full = RingRig(ring);
+  Calibration full;
+  if (options.calibration.empty()) {
+    RingRigOptions ring;
+    ring.num_cameras = 6;
+    ring.radius_m = 3.5;
+    full = RingRig(ring);
+  } else {
+    full = ScaleCalibration(ReadCalibrationToml(options.calibration), options.scale);
+  }
+  // Where mocap render puts the person: the ring's middle, or the calibrated rig's focus.
+  CentreMotion(options.calibration.empty() ? Eigen::Vector2d::Zero() : Eigen::Vector2d(RigFocus(full).head<2>()), &poses);
   const Calibration working = ScaleCalibration(full, tracker.working_scale);
   BodyState<double> state(subject);
   SetShape(subject, subject_shape, &state);
@@ -136,7 +148,21 @@ int Run(const Options& options) {
   } else {
     const PoseFitter fitter(model, rig, shape, tracker);
     for (int k = 0; k < count; ++k) {
-      fitted[k] = fitter.Fit(frames[k].views, frames[k].parameters, frames[k].parameters, 0.0, options.iterations).parameters;
+      const PoseFitResult fit = fitter.Fit(frames[k].views, frames[k].parameters, frames[k].parameters, 0.0, options.iterations);
+      fitted[k] = fit.parameters;
+      if (options.from_track.empty()) continue;
+      // The same frame fitted from where the track put it: which of the two the cost prefers.
+      const int clip_frame = options.first + k * options.stride;
+      char name[32];
+      std::snprintf(name, sizeof(name), "%06d.json", clip_frame - options.track_first);
+      const Pose tracked = ReadFramePose(model, fs::path(options.from_track) / "poses" / name).pose;
+      const Eigen::VectorXd start = rig.FromPose(tracked);
+      const PoseFitResult from_track = fitter.Fit(frames[k].views, start, start, 0.0, options.iterations);
+      const auto error_mm = [&](const Eigen::VectorXd& parameters) {
+        return 1000 * (JointPositions(model, shape, rig.ToPose(parameters)) - truths[k]).colwise().norm().mean();
+      };
+      std::printf("frame %3d: from the floor cost %8.1f, %5.1f mm; from the track cost %8.1f, %5.1f mm (the track %5.1f mm)\n",
+                  clip_frame, fit.cost, error_mm(fit.parameters), from_track.cost, error_mm(from_track.parameters), error_mm(start));
     }
   }
   Eigen::VectorXd floor_sum = Eigen::VectorXd::Zero(bones), fit_sum = Eigen::VectorXd::Zero(bones);
@@ -180,6 +206,9 @@ int main(int argc, char** argv) {
   app.add_option("--clip", options.clip, "CMU BVH clip (default: the shipped walk)");
   app.add_option("--config", options.config, "Tracker settings (default: configs/tracker.json)");
   app.add_option("--rig", options.rig, "Joint limits (default: configs/rigs/cmu_mb.json)");
+  app.add_option("--calibration", options.calibration, "A calibrated rig (calibration.toml) instead of the six-camera ring");
+  app.add_option("--scale", options.scale, "With --calibration: its images scaled by this (the benchmark's Pose2Sim rig: 0.5)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--body", options.body, "model: the default model's mean body; makehuman: a MakeHuman subject")
       ->check(CLI::IsMember({"model", "makehuman"}));
   app.add_option("--gender", options.attributes.gender, "MakeHuman: 0 female, 1 male");
@@ -194,6 +223,10 @@ int main(int argc, char** argv) {
   app.add_flag("--fit-body", options.fit_body,
                "Fit the bone lengths and shape over the frames with their poses (the tracker's window body fit, "
                "tracking/body_fitter.h), started at the true lengths and the mean shape");
+  app.add_option("--from-track", options.from_track,
+                 "A track of the same frames (mocap track's --out, as rendered by mocap render from --track-first): each "
+                 "frame is also fitted from its tracked pose, and both fits' costs printed");
+  app.add_option("--track-first", options.track_first, "The clip frame of the track's frame 0 (the benchmark's: 10)");
   app.add_option("--iterations", options.iterations, "Solver iterations of each fit")->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   try {
