@@ -239,6 +239,14 @@ cv::Mat OutsideDistanceTransform(const cv::Mat& mask, int margin_px) {
   return OutsideDistanceIn(inside, ExactDistanceBox(inside, margin_px), margin_px);
 }
 
+cv::Mat OutsideDistanceOrBeyondImage(const cv::Mat& mask) {
+  // One pixel of person all round: the distance to it is the distance to beyond the image.
+  cv::Mat padded;
+  cv::copyMakeBorder(mask > 127, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(255));
+  const cv::Mat outside = OutsideDistanceIn(padded, cv::Rect(0, 0, padded.cols, padded.rows), -1);
+  return outside(cv::Rect(1, 1, mask.cols, mask.rows)).clone();
+}
+
 Mog2Silhouettes::Mog2Silhouettes(const std::vector<cv::Mat>& training_frames, const SilhouetteOptions& options)
     : options_(options) {
   subtractor_ = cv::createBackgroundSubtractorMOG2(std::max<int>(1, static_cast<int>(training_frames.size())), 16.0,

@@ -95,6 +95,9 @@ struct SilhouetteDistances {
 SilhouetteDistances DistanceTransforms(const cv::Mat& mask, int margin_px = 24);
 // The outside distance alone (as in DistanceTransforms).
 cv::Mat OutsideDistanceTransform(const cv::Mat& mask, int margin_px = 24);
+// Exact outside distances to the silhouette or to beyond the image, whichever is nearer: the
+// field for a person the image's border cuts, who may go on out of view.
+cv::Mat OutsideDistanceOrBeyondImage(const cv::Mat& mask);
 
 // The baseline: OpenCV's MOG2 trained on `training_frames` (at the working size), then frozen
 // (learning rate 0) and applied to each frame, shadows counted as background, followed by the

@@ -21,15 +21,9 @@ SilhouetteView::SilhouetteView(const Camera& camera, const cv::Mat& mask, int co
   reaches_border_ = cv::countNonZero(mask_.row(0)) + cv::countNonZero(mask_.row(last_row)) +
                         cv::countNonZero(mask_.col(0)) + cv::countNonZero(mask_.col(last_column)) > 0;
   // Exact everywhere: the tracker's inside term follows the gradient from far away too.
-  if (reaches_border_) {
-    // The person goes on out of view, where the image says nothing: the distance is to wherever
-    // the person may be, the silhouette or anywhere beyond the image.
-    cv::Mat padded;
-    cv::copyMakeBorder(mask_, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(255));
-    distance_ = OutsideDistanceTransform(padded, /*margin_px=*/-1)(cv::Rect(1, 1, mask_.cols, mask_.rows)).clone();
-  } else {
-    distance_ = OutsideDistanceTransform(mask_, /*margin_px=*/-1);
-  }
+  // When the person goes on out of view, where the image says nothing, the distance is to
+  // wherever the person may be: the silhouette or anywhere beyond the image.
+  distance_ = reaches_border_ ? OutsideDistanceOrBeyondImage(mask_) : OutsideDistanceTransform(mask_, /*margin_px=*/-1);
   if (!distance_.isContinuous()) distance_ = distance_.clone();
   grid_ = std::make_unique<ceres::Grid2D<float, 1>>(distance_.ptr<float>(), 0, mask.rows, 0, mask.cols);
   // The bicubic lookup at (x, y) reads the 4 x 4 samples from (⌊x⌋ − 1, ⌊y⌋ − 1), the border

@@ -808,9 +808,7 @@ TEST(SilhouetteViewTest, LookupSkipsOnlyWhereTheInterpolationIsZero) {
   cv::rectangle(mask, cv::Point(0, 0), cv::Point(9, 14), cv::Scalar(255), cv::FILLED);  // touches two borders
   const SilhouetteView view(camera, mask, 20);
   // The silhouette reaches the border, so the field is the distance to it or to beyond the image.
-  cv::Mat padded;
-  cv::copyMakeBorder(mask > 127, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(255));
-  const cv::Mat distance = OutsideDistanceTransform(padded, -1)(cv::Rect(1, 1, mask.cols, mask.rows)).clone();
+  const cv::Mat distance = OutsideDistanceOrBeyondImage(mask);
   const ceres::Grid2D<float, 1> grid(distance.ptr<float>(), 0, distance.rows, 0, distance.cols);
   const ceres::BiCubicInterpolator<ceres::Grid2D<float, 1>> interpolator(grid);
   int zero = 0;
