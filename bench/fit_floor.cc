@@ -24,9 +24,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "capture/camera_rig.h"
-#include "core/calibration.h"
 #include "capture/mesh_render.h"
 #include "capture/sequence_render.h"
+#include "core/calibration.h"
 #include "model/body_state.h"
 #include "model/makehuman.h"
 #include "model/makehuman_assets.h"
@@ -103,7 +103,10 @@ int Run(const Options& options) {
                              std::to_string(clip.poses.size()));
   }
   std::vector<Pose> poses(clip.poses.begin() + options.first, clip.poses.begin() + last + 1);
+  // The rig, and where mocap render puts the person in it: the ring's middle, or the calibrated
+  // rig's focus.
   Calibration full;
+  Eigen::Vector2d centre_xy = Eigen::Vector2d::Zero();
   if (options.calibration.empty()) {
     RingRigOptions ring;
     ring.num_cameras = 6;
@@ -111,9 +114,9 @@ int Run(const Options& options) {
     full = RingRig(ring);
   } else {
     full = ScaleCalibration(ReadCalibrationToml(options.calibration), options.scale);
+    centre_xy = RigFocus(full).head<2>();
   }
-  // Where mocap render puts the person: the ring's middle, or the calibrated rig's focus.
-  CentreMotion(options.calibration.empty() ? Eigen::Vector2d::Zero() : Eigen::Vector2d(RigFocus(full).head<2>()), &poses);
+  CentreMotion(centre_xy, &poses);
   const Calibration working = ScaleCalibration(full, tracker.working_scale);
   BodyState<double> state(subject);
   SetShape(subject, subject_shape, &state);
